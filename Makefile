@@ -1,0 +1,50 @@
+# The two commands a newcomer needs: `make book` and `make test`.
+# Both create .venv with the pinned versions first (nothing but Python 3.11 and PyPI needed).
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+# In the book and in tests, 3D views reference one shared copy of the meshcat viewer (see course_pkg.viz).
+export COURSE_3D := book
+export MPLBACKEND := Agg
+export PYDEVD_DISABLE_FILE_VALIDATION := 1
+
+.PHONY: help venv book test test-unit test-notebooks exercises constraints clean
+
+help:
+	@echo "make book   build the executed HTML book into _build/html"
+	@echo "make test   run the whole suite (unit tests, exercise checks, every notebook under nbval)"
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt
+	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is needed, found " + sys.version' 
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade "pip<27"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[dev]"
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (course)" >/dev/null
+	touch $(STAMP)
+
+book: $(STAMP)
+	$(BIN)/jupyter-book build . --warningiserror --keep-going
+	@echo "Open _build/html/index.html"
+
+test: $(STAMP)
+	$(BIN)/python -m course_pkg exercises check
+	$(BIN)/python -m pytest tests book solutions exercises --nbval-lax --nbval-current-env
+
+test-unit: $(STAMP)
+	$(BIN)/python -m pytest tests
+
+exercises: $(STAMP)
+	$(BIN)/python -m course_pkg exercises build
+
+constraints:
+	rm -rf /tmp/course-constraints && $(PYTHON) -m venv /tmp/course-constraints
+	/tmp/course-constraints/bin/pip install --quiet -e ".[dev]"
+	( echo "# Pinned versions for a fresh machine (Python 3.11). Regenerate: make constraints"; \
+	  /tmp/course-constraints/bin/pip freeze --exclude-editable ) > constraints.txt
+
+clean:
+	rm -rf _build .jupyter_cache

@@ -1,0 +1,131 @@
+"""Comparing a returned value with the expected one, and describing both in one short line."""
+
+from __future__ import annotations
+
+from numbers import Number
+
+import numpy as np
+
+from course_pkg.checker.wire import Unsupported
+
+_MAX_TEXT = 160
+
+
+def describe(value) -> str:
+    """A short, readable rendering of a value for a failure message (never more than ~160 chars)."""
+    if isinstance(value, np.ndarray):
+        with np.printoptions(precision=4, suppress=True, threshold=8, edgeitems=3):
+            text = np.array2string(value, separator=", ")
+        text = f"array({text})" if value.ndim else f"array({value.item()!r})"
+        if value.size > 8 or value.ndim > 1:
+            text += f" shape {value.shape}"
+    elif isinstance(value, float):
+        text = f"{value:.6g}"
+    elif isinstance(value, (tuple, list)):
+        inner = ", ".join(describe(v) for v in value[:6]) + (", ..." if len(value) > 6 else "")
+        text = f"({inner}{',' if len(value) == 1 else ''})" if isinstance(value, tuple) else f"[{inner}]"
+    elif isinstance(value, dict):
+        text = "{" + ", ".join(f"{k!r}: {describe(v)}" for k, v in list(value.items())[:6]) + "}"
+    else:
+        try:
+            text = repr(value)
+        except Exception:
+            text = f"<{type(value).__name__}>"
+    text = " ".join(text.split())
+    return text if len(text) <= _MAX_TEXT else text[: _MAX_TEXT - 3] + "..."
+
+
+def _kind(value) -> str:
+    if isinstance(value, Unsupported):
+        return value.type_name
+    if isinstance(value, np.ndarray):
+        return f"array of shape {value.shape}"
+    if isinstance(value, (bool, np.bool_)):
+        return "bool"
+    return type(value).__name__
+
+
+def _is_real_scalar(x) -> bool:
+    return isinstance(x, (Number, np.number)) and not isinstance(x, (bool, np.bool_, complex, np.complexfloating))
+
+
+def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str = "") -> str | None:
+    """``None`` when ``got`` matches ``expected``, else the reason in a few words.
+
+    Numbers and arrays match within ``|got - expected| <= atol + rtol * |expected|`` (NaN matches NaN);
+    a 0-d array and a scalar are interchangeable; lists/tuples/dicts compare element by element;
+    a list is accepted where an array is expected if it converts to one of the right shape.
+    """
+    at = f" at {where}" if where else ""
+    if isinstance(got, Unsupported):
+        return f"returned a {got.type_name}{at}, which cannot be checked (expected {_kind(expected)})"
+    if isinstance(expected, np.ndarray) or (_is_real_scalar(expected) and isinstance(got, np.ndarray)):
+        exp = np.asarray(expected)
+        if isinstance(got, (list, tuple)) or _is_real_scalar(got) or isinstance(got, (bool, np.bool_)):
+            try:
+                got = np.asarray(got, dtype=exp.dtype if exp.dtype.kind in "fc" else None)
+            except (TypeError, ValueError):
+                return f"expected {_kind(exp)}{at}, got a {_kind(got)} that is not numeric"
+        if not isinstance(got, np.ndarray):
+            return f"expected {_kind(exp)}{at}, got {_kind(got)}"
+        if got.shape != exp.shape:
+            return f"wrong shape{at}: expected {exp.shape}, got {got.shape}"
+        if exp.dtype.kind == "b" or got.dtype.kind == "b":
+            bad = np.argwhere(exp != got)
+        elif got.dtype.kind not in "iufc":
+            return f"expected numbers{at}, got an array of dtype {got.dtype}"
+        else:
+            if exp.dtype.kind in "iu" and got.dtype.kind not in "iu":
+                if not np.all(np.isfinite(got)) or np.any(got != np.round(got)):
+                    return f"expected integers{at}, got {got.dtype} values that are not whole numbers"
+            both_nan = np.isnan(exp) & np.isnan(got) if exp.dtype.kind in "fc" and got.dtype.kind in "fc" else False
+            close = np.isclose(got, exp, rtol=rtol, atol=atol, equal_nan=False) | both_nan
+            bad = np.argwhere(~close)
+        if len(bad):
+            idx = tuple(int(i) for i in bad[0])
+            where_el = f" [{', '.join(map(str, idx))}]" if exp.ndim else ""
+            e, g = exp[idx].item(), got[idx].item()
+            return (f"element{where_el}{at} is {describe(g)} instead of {describe(e)} "
+                    f"({len(bad)} of {exp.size} elements beyond rtol={rtol:g}, atol={atol:g})")
+        return None
+    if isinstance(expected, (bool, np.bool_)):
+        if not isinstance(got, (bool, np.bool_)):
+            return f"expected a bool{at}, got {_kind(got)}"
+        return None if bool(got) == bool(expected) else f"expected {bool(expected)}{at}, got {bool(got)}"
+    if _is_real_scalar(expected):
+        if isinstance(got, np.ndarray) and got.ndim == 0:
+            got = got.item()
+        if not _is_real_scalar(got):
+            return f"expected a number{at}, got {_kind(got)}"
+        if isinstance(expected, (int, np.integer)) and not isinstance(got, (int, np.integer)):
+            if not float(got).is_integer():
+                return f"expected the integer {expected}{at}, got {describe(float(got))}"
+        if np.isnan(float(expected)) and np.isnan(float(got)):
+            return None
+        if np.isnan(float(got)):
+            return f"got NaN{at}, expected {describe(float(expected))}"
+        if not np.isclose(float(got), float(expected), rtol=rtol, atol=atol):
+            return f"expected {describe(float(expected))}{at}, got {describe(float(got))} (tolerance rtol={rtol:g}, atol={atol:g})"
+        return None
+    if isinstance(expected, (tuple, list)):
+        if not isinstance(got, (tuple, list)):
+            return f"expected a {type(expected).__name__} of {len(expected)} items{at}, got {_kind(got)}"
+        if len(got) != len(expected):
+            return f"expected {len(expected)} items{at}, got {len(got)}"
+        for i, (e, g) in enumerate(zip(expected, got)):
+            reason = compare(e, g, rtol=rtol, atol=atol, where=f"{where}[{i}]" if where else f"item {i}")
+            if reason:
+                return reason
+        return None
+    if isinstance(expected, dict):
+        if not isinstance(got, dict):
+            return f"expected a dict{at}, got {_kind(got)}"
+        missing = sorted(set(expected) - set(got))
+        if missing:
+            return f"missing key {missing[0]!r}{at}"
+        for k in expected:
+            reason = compare(expected[k], got[k], rtol=rtol, atol=atol, where=f"{where}[{k!r}]" if where else f"key {k!r}")
+            if reason:
+                return reason
+        return None
+    return None if expected == got else f"expected {describe(expected)}{at}, got {describe(got)}"

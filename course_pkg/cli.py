@@ -1,0 +1,179 @@
+"""``python -m course_pkg``: reproduce, bench, grade, exercises (COURSE.md "Command-line contract")."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from pathlib import Path
+
+from course_pkg import CHAPTERS
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad options end with one line on stderr and exit code 2 (not a usage wall)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _chapter_module(chapter: str, part: str):
+    """``course_pkg.<chapter>.<part>``, or None when the chapter has none yet."""
+    try:
+        return importlib.import_module(f"course_pkg.{chapter}.{part}")
+    except ModuleNotFoundError as exc:
+        if exc.name in (f"course_pkg.{chapter}", f"course_pkg.{chapter}.{part}"):
+            return None
+        raise
+
+
+def chapters_with(part: str) -> list[str]:
+    return [c for c in CHAPTERS if _chapter_module(c, part) is not None]
+
+
+def _fail(message: str) -> int:
+    print(f"course_pkg: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _cmd_reproduce(args) -> int:
+    from course_pkg.report import table
+
+    if args.list:
+        available = chapters_with("reproduce")
+        print(json.dumps(available) if args.json else "\n".join(available))
+        return 0
+    if not args.chapter:
+        return _fail("reproduce needs a CHAPTER or --list")
+    module = _chapter_module(args.chapter, "reproduce")
+    if module is None:
+        return _fail(f"chapter {args.chapter!r} has no reproduction yet (available: {', '.join(chapters_with('reproduce')) or 'none'})")
+    rows = [r.as_dict() for r in module.reproduce(quick=args.quick)]
+    if args.json:
+        print(json.dumps({"chapter": args.chapter, "rows": rows}, indent=1))
+    else:
+        print(table(rows, ["id", "quantity", "unit", "paper", "ours", "criterion", "ok"]))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from course_pkg.report import table
+
+    chapters = [args.chapter] if args.chapter else chapters_with("bench")
+    rows = []
+    for chapter in chapters:
+        module = _chapter_module(chapter, "bench")
+        if module is None:
+            return _fail(f"chapter {chapter!r} has no benchmarks yet (available: {', '.join(chapters_with('bench')) or 'none'})")
+        for row in module.run(quick=args.quick):
+            d = row.as_dict()
+            if not args.chapter:
+                d["chapter"] = chapter
+            rows.append(d)
+    if args.json:
+        print(json.dumps({"chapter": args.chapter, "rows": rows}, indent=1))
+    else:
+        print(table(rows, (["chapter"] if not args.chapter else []) + ["id", "ours_s", "peer", "peer_s", "ratio", "n"])
+              if rows else "no benchmarks yet")
+    return 0
+
+
+def _cmd_grade(args) -> int:
+    import secrets
+
+    from course_pkg.grading import grade_many, summary_table, write_csv, write_json
+
+    missing = [p for p in args.notebooks if not Path(p).is_file()]
+    if missing:
+        return _fail(f"no such notebook: {missing[0]}")
+    seed = secrets.randbits(32) if args.seed is None else args.seed
+    reports = grade_many(args.notebooks, timeout=args.timeout, jobs=args.jobs, seed=seed,
+                         progress=not args.no_progress)
+    if args.json:
+        write_json(reports, args.json, seed=seed)
+    if args.csv:
+        write_csv(reports, args.csv)
+    print(summary_table(reports))
+    for r in reports:
+        if r.message:
+            print(f"{r.path}: {r.message}")
+    return 0
+
+
+def _cmd_exercises(args) -> int:
+    from course_pkg import notebooks
+
+    if args.action == "build":
+        for name in notebooks.build():
+            print(f"exercises/{name}")
+        return 0
+    problems = notebooks.stale()
+    if problems:
+        for p in problems:
+            print(p, file=sys.stderr)
+        print("exercises/ is stale: run `python -m course_pkg exercises build` and commit", file=sys.stderr)
+        return 1
+    print("exercises/ is up to date with solutions/")
+    return 0
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from course_pkg.grading import DEFAULT_TIMEOUT
+
+    parser = _Parser(prog="python -m course_pkg", description="The course's command line.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+
+    p = sub.add_parser("reproduce", help="re-run a chapter's simulations; each figure of the paper beside ours")
+    p.add_argument("chapter", nargs="?", choices=CHAPTERS, metavar="CHAPTER", help=f"one of: {', '.join(CHAPTERS)}")
+    p.add_argument("--list", action="store_true", help="the chapters that have reproductions")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quick", action="store_true", help="smaller sweeps (for a first look)")
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("bench", help="a chapter's benchmarks, side by side with the peer in the same run")
+    p.add_argument("chapter", nargs="?", choices=CHAPTERS, metavar="CHAPTER", help=f"one of: {', '.join(CHAPTERS)} (default: all)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("grade", help="grade student notebooks, each in a fresh sandboxed kernel")
+    p.add_argument("notebooks", nargs="+", metavar="NOTEBOOK")
+    p.add_argument("--json", metavar="FILE", help="write the report as JSON")
+    p.add_argument("--csv", metavar="FILE", help="write one row per notebook and exercise")
+    p.add_argument("--timeout", type=_positive_float, default=DEFAULT_TIMEOUT, metavar="S",
+                   help=f"time limit for running one notebook (default {DEFAULT_TIMEOUT:g} s)")
+    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="notebooks graded at once")
+    p.add_argument("--seed", type=int, default=None, help="the seed of the test inputs (default: a fresh secret one)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_grade)
+
+    p = sub.add_parser("exercises", help="build exercises/ from solutions/, or check that it is up to date")
+    p.add_argument("action", choices=["build", "check"])
+    p.set_defaults(func=_cmd_exercises)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)

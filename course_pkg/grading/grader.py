@@ -1,0 +1,274 @@
+"""Grading student notebooks (``python -m course_pkg grade``).
+
+For each notebook: a scratch copy of its folder, a fresh sandboxed kernel, every code cell run
+under a time limit; then, for each exercise of the notebook, the grader sends the test inputs to the
+kernel and reads back only what the student's function returned. The inputs come from a seed the
+notebook never sees, and the expected values are computed here, in the grader's process, by the
+package's reference implementation -- redefining ``check`` or patching ``course_pkg`` inside the
+notebook changes nothing but the student's own answers.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import secrets
+import shutil
+import tempfile
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+
+from course_pkg.checker import Exercise, ExerciseResult, Outcome, evaluate, get_exercise, notebook_exercises
+from course_pkg.checker import wire
+from course_pkg.grading.kernel import PROBE_MIME, KernelSession
+
+#: Default time limit for running one notebook's cells (s).
+DEFAULT_TIMEOUT = 300.0
+#: Time limit for probing one exercise (s).
+PROBE_TIMEOUT = 30.0
+#: Files of a submission's folder larger than this are not copied into the scratch folder.
+MAX_COPIED_FILE_BYTES = 20_000_000
+MAX_RESTARTS = 4
+
+_CHECK_CALL = re.compile(r"""\bcheck\(\s*["']([a-z]+\.[A-Za-z_0-9]+)["']""")
+
+_PROBE = r'''
+def _course_probe(wire_source, name, cases_json, nonce):
+    import json
+    import IPython
+    from IPython.display import display
+    codec = {}
+    exec(wire_source, codec)
+    func = IPython.get_ipython().user_ns.get(name)
+    if func is None or not callable(func):
+        result = {"missing": type(func).__name__}
+    else:
+        outcomes = []
+        for args in codec["from_wire"](json.loads(cases_json)):
+            try:
+                value = func(*args)
+            except (Exception, SystemExit) as exc:
+                try:
+                    message = str(exc)[:300]
+                except Exception:
+                    message = "<unprintable>"
+                outcomes.append({"error": type(exc).__name__, "message": message,
+                                 "mro": [c.__name__ for c in type(exc).__mro__]})
+                continue
+            try:
+                outcomes.append({"value": codec["to_wire"](value)})
+            except Exception as exc:
+                outcomes.append({"value": {"__unsupported__": type(value).__name__, "repr": "could not be encoded"}})
+        result = {"outcomes": outcomes}
+    result["nonce"] = nonce
+    display({"%(mime)s": result}, raw=True)
+_course_probe(%(wire)r, %(name)r, %(cases)r, %(nonce)r)
+del _course_probe
+'''
+
+
+@dataclass
+class NotebookReport:
+    """The grade of one notebook, in the fields of the ``grade --json`` report."""
+
+    path: str
+    status: str  # ok | error | timeout
+    exercises: list = field(default_factory=list)
+    message: str = ""
+    seconds: float = 0.0
+
+    @property
+    def total(self) -> float:
+        return round(sum(e.points for e in self.exercises), 2)
+
+    @property
+    def max_total(self) -> float:
+        return round(sum(e.max_points for e in self.exercises), 2)
+
+    def as_dict(self) -> dict:
+        return {"path": self.path, "status": self.status, "total": self.total, "max_total": self.max_total,
+                "message": self.message, "seconds": round(self.seconds, 2),
+                "exercises": [e.as_dict() for e in self.exercises]}
+
+
+def exercises_of(nb) -> list[Exercise]:
+    """The exercises a notebook is graded on: its ``course.notebook`` id if it has a known one, else
+    every ``check("chapter.name", ...)`` call in its code cells."""
+    notebook_id = nb.metadata.get("course", {}).get("notebook") if isinstance(nb.metadata.get("course"), dict) else None
+    if isinstance(notebook_id, str):
+        try:
+            return notebook_exercises(notebook_id)
+        except ValueError:
+            pass
+    found = []
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            for exercise_id in _CHECK_CALL.findall(cell.source):
+                try:
+                    exercise = get_exercise(exercise_id)
+                except ValueError:
+                    continue
+                if exercise not in found:
+                    found.append(exercise)
+    return found
+
+
+def _scratch_copy(source: Path, raw: bytes, scratch: Path) -> Path:
+    """Copy the submission's folder (its small regular files) into ``scratch``; returns the copy."""
+    for item in source.parent.iterdir():
+        try:
+            if item.is_file() and not item.is_symlink() and item.suffix != ".ipynb" \
+                    and item.stat().st_size <= MAX_COPIED_FILE_BYTES:
+                shutil.copyfile(item, scratch / item.name)
+        except OSError:
+            continue
+    target = scratch / source.name
+    target.write_bytes(raw)
+    return target
+
+
+def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> list[Outcome] | str:
+    """The outcomes the probe sent back, or a message saying what was wrong with them."""
+    payload = None
+    for out in outputs:
+        data = out.get("data", {}) if isinstance(out, dict) else {}
+        candidate = data.get(PROBE_MIME)
+        if isinstance(candidate, dict) and candidate.get("nonce") == nonce:
+            payload = candidate
+    if payload is None:
+        return "no result came back from the notebook's kernel"
+    if "missing" in payload:
+        kind = payload["missing"]
+        return "is not defined" if kind == "NoneType" else f"is a {kind}, not a function"
+    outcomes = payload.get("outcomes")
+    if not isinstance(outcomes, list) or len(outcomes) != n_cases:
+        return "the kernel sent back a malformed result"
+    result = []
+    for item in outcomes:
+        if not isinstance(item, dict):
+            return "the kernel sent back a malformed result"
+        if "error" in item:
+            mro = item.get("mro") if isinstance(item.get("mro"), list) else []
+            result.append(Outcome(error=str(item["error"]), message=str(item.get("message", ""))[:300],
+                                  error_mro=tuple(str(m) for m in mro)))
+            continue
+        try:
+            value = wire.from_wire(item.get("value"))
+        except (ValueError, TypeError, KeyError, OverflowError):
+            value = wire.Unsupported("malformed value", "")
+        result.append(Outcome(value=value))
+    return result
+
+
+def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe_timeout: float) -> tuple[ExerciseResult, str]:
+    """Probe one exercise; returns its result and the probe's run status (ok | timeout | dead ...)."""
+    cases = exercise.cases(seed)
+    args = [c.args for c in cases]
+    cases_json = json.dumps(wire.to_wire(args))
+    # Reference and student get the same inputs: both decoded from the same text.
+    decoded = wire.from_wire(json.loads(cases_json))
+    cases = [type(c)(a, c.label) for c, a in zip(cases, decoded)]
+    expected = [exercise.expected(c) for c in cases]
+    nonce = uuid.uuid4().hex
+    source = _PROBE % {"mime": PROBE_MIME, "wire": Path(wire.__file__).read_text(encoding="utf-8"),
+                       "name": exercise.function, "cases": cases_json, "nonce": nonce}
+    run = session.run(source, probe_timeout)
+    if run.status == "timeout":
+        return ExerciseResult(exercise.id, "timeout", 0.0, exercise.points,
+                              f"{exercise.function}() did not return within {probe_timeout:.0f} s on the test inputs"), run.status
+    if run.status == "dead":
+        return ExerciseResult(exercise.id, "error", 0.0, exercise.points,
+                              f"the kernel died while {exercise.function}() ran on the test inputs"), run.status
+    got = _probe_outcomes(run.outputs, nonce, len(cases))
+    if isinstance(got, str):
+        hint = " (did the cell that defines it run without error?)" if got == "is not defined" else ""
+        return ExerciseResult(exercise.id, "error", 0.0, exercise.points, f"{exercise.function} {got}{hint}"), run.status
+    return evaluate(exercise, cases, expected, got), run.status
+
+
+def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None = None,
+                   probe_timeout: float = PROBE_TIMEOUT) -> NotebookReport:
+    """Grade one notebook. Never raises because of the notebook's content."""
+    path = Path(path)
+    start = time.monotonic()
+    report = NotebookReport(str(path), "ok")
+    try:
+        raw = path.read_bytes()
+        nb = nbformat.reads(raw.decode("utf-8"), as_version=4)
+    except Exception as exc:
+        report.status, report.message = "error", f"not a readable notebook: {type(exc).__name__}: {exc}"[:300]
+        return report
+    exercises = exercises_of(nb)
+    if not exercises:
+        report.status, report.message = "error", "no course exercises found in this notebook"
+        return report
+    seed = secrets.randbits(32) if seed is None else seed
+    notes = []
+    with tempfile.TemporaryDirectory(prefix="course-grade-") as tmp:
+        scratch = Path(tmp)
+        _scratch_copy(path, raw, scratch)
+        session = KernelSession(scratch)
+        try:
+            session.start()
+            executed: list[str] = []
+
+            def recover(reason: str) -> bool:
+                """Restart the kernel and replay the cells that ran before; False when out of restarts."""
+                if session.restarts >= MAX_RESTARTS:
+                    return False
+                session.restart()
+                for src in executed:
+                    if session.run(src, max(probe_timeout, 10.0)).status in ("timeout", "dead"):
+                        return False
+                return True
+
+            deadline = time.monotonic() + timeout
+            code_cells = [(i, c.source) for i, c in enumerate(nb.cells) if c.cell_type == "code" and c.source.strip()]
+            for number, (index, source) in enumerate(code_cells):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    report.status = "timeout"
+                    notes.append(f"the notebook's time limit of {timeout:g} s ran out before cell {index + 1}")
+                    break
+                run = session.run(source, remaining)
+                if run.status in ("ok", "error"):
+                    executed.append(source)
+                    if run.status == "error" and report.status == "ok":
+                        report.status = "error"
+                        notes.append(f"cell {index + 1} raised {run.error}")
+                    continue
+                if run.status == "timeout":
+                    report.status = "timeout"
+                    notes.append(f"cell {index + 1} did not finish within the notebook's time limit of {timeout:g} s")
+                else:
+                    if report.status == "ok":
+                        report.status = "error"
+                    notes.append(f"cell {index + 1}: {run.error}")
+                if not recover(run.status) or run.status == "timeout":
+                    break
+            for exercise in exercises:
+                result, status = _grade_exercise(session, exercise, seed, probe_timeout)
+                report.exercises.append(result)
+                if status in ("timeout", "dead") and not recover(status):
+                    for rest in exercises[len(report.exercises):]:
+                        report.exercises.append(ExerciseResult(rest.id, "error", 0.0, rest.points,
+                                                               "not graded: the kernel could not be restarted"))
+                    break
+            if session.output_dropped:
+                notes.append("the notebook printed more output than the grader keeps; the rest was dropped")
+        except Exception as exc:  # the kernel would not start, or the connection broke
+            report.status = "error"
+            notes.append(f"grading stopped: {type(exc).__name__}: {exc}"[:300])
+            graded = {e.id for e in report.exercises}
+            for rest in exercises:
+                if rest.id not in graded:
+                    report.exercises.append(ExerciseResult(rest.id, "error", 0.0, rest.points, "not graded: " + notes[-1]))
+        finally:
+            session.shutdown()
+    report.message = "; ".join(notes)
+    report.seconds = time.monotonic() - start
+    return report
