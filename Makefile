@@ -7,7 +7,6 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 # In the book and in tests, 3D views reference one shared copy of the meshcat viewer (see course_pkg.viz).
 export COURSE_3D := book
-export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
 .PHONY: help venv book test test-unit test-notebooks exercises constraints clean

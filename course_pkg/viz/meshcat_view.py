@@ -77,6 +77,12 @@ class Scene3D:
         self.vis = meshcat.Visualizer(window=self._window)
 
     # --- drawing helpers -------------------------------------------------------------------
+    def set_camera(self, eye) -> None:
+        """Place the camera at ``eye`` (m, world frame, z up), looking at the origin."""
+        dx, dy, dz = (float(v) for v in np.asarray(eye, dtype=float).reshape(3))
+        # The camera sits in meshcat's y-up "rotated" frame: world (x, y, z) is (x, z, -y) there.
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])
+
     def add_skeleton(self, skeleton, prefix: str = "robot") -> None:
         """Draw every visual shape (box, cylinder, sphere, capsule) of a dartpy skeleton."""
         for path, geometry, material, _ in _skeleton_shapes(skeleton, prefix):
@@ -168,7 +174,7 @@ def _skeleton_shapes(skeleton, prefix, with_geometry=True):
                 continue  # meshes are not used by the course's models
             rgba = visual.getRGBA()
             color = int(rgba[0] * 255) << 16 | int(rgba[1] * 255) << 8 | int(rgba[2] * 255)
-            material = mg.MeshLambertMaterial(color=color, opacity=float(rgba[3]), transparent=rgba[3] < 1)
+            material = mg.MeshLambertMaterial(color=color, opacity=float(rgba[3]), transparent=bool(rgba[3] < 1))
             out.append((path, geometry, material, node))
     return out
 
