@@ -88,8 +88,11 @@ def _cmd_grade(args) -> int:
     if missing:
         return _fail(f"no such notebook: {missing[0]}")
     seed = secrets.randbits(32) if args.seed is None else args.seed
-    reports = grade_many(args.notebooks, timeout=args.timeout, jobs=args.jobs, seed=seed,
-                         progress=not args.no_progress)
+    try:
+        reports = grade_many(args.notebooks, timeout=args.timeout, jobs=args.jobs, seed=seed,
+                             progress=not args.no_progress, notebook_id=args.notebook)
+    except ValueError as exc:
+        return _fail(str(exc))
     if args.json:
         write_json(reports, args.json, seed=seed)
     if args.csv:
@@ -164,6 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=_positive_float, default=DEFAULT_TIMEOUT, metavar="S",
                    help=f"time limit for running one notebook (default {DEFAULT_TIMEOUT:g} s)")
     p.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="notebooks graded at once")
+    p.add_argument("--notebook", metavar="ID", default=None,
+                   help="grade every notebook as this assignment (e.g. tools), whatever its metadata says")
     p.add_argument("--seed", type=int, default=None, help="the seed of the test inputs (default: a fresh secret one)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_grade)

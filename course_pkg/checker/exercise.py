@@ -49,8 +49,14 @@ class Outcome:
     def of_call(cls, func: Callable, args: tuple) -> "Outcome":
         try:
             return cls(value=func(*copy.deepcopy(args)))
-        except Exception as exc:  # the student's code may raise anything; SystemExit is Exception-free on purpose
-            return cls(error=type(exc).__name__, message=str(exc)[:300],
+        except KeyboardInterrupt:  # the student pressed stop: let it stop the check
+            raise
+        except BaseException as exc:  # the student's code may raise anything, SystemExit included
+            try:
+                message = str(exc)[:300]
+            except Exception:
+                message = "<unprintable>"
+            return cls(error=type(exc).__name__, message=message,
                        error_mro=tuple(c.__name__ for c in type(exc).__mro__))
 
 

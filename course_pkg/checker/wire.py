@@ -14,6 +14,8 @@ import math
 import numpy as np
 
 _MAX_REPR = 200
+#: Larger arrays are not sent (a returned value is an answer, not a data dump).
+MAX_ARRAY_SIZE = 1_000_000
 
 
 def _float(x):
@@ -41,6 +43,8 @@ def to_wire(value, _depth=0):
         kind = value.dtype.kind
         if kind not in "biufc":
             return {"__unsupported__": "ndarray of dtype " + str(value.dtype), "repr": repr(value)[:_MAX_REPR]}
+        if value.size > MAX_ARRAY_SIZE:
+            return {"__unsupported__": f"array of {value.size} elements", "repr": f"shape {value.shape}"}
         flat = value.ravel()
         if kind == "c":
             data = [[_float(z.real), _float(z.imag)] for z in flat]
@@ -49,6 +53,8 @@ def to_wire(value, _depth=0):
         else:
             data = flat.tolist()
         return {"__ndarray__": data, "dtype": value.dtype.str, "shape": list(value.shape)}
+    if isinstance(value, (tuple, list)) and len(value) > MAX_ARRAY_SIZE:
+        return {"__unsupported__": f"{type(value).__name__} of {len(value)} items", "repr": ""}
     if isinstance(value, tuple):
         return {"__tuple__": [to_wire(v, _depth + 1) for v in value]}
     if isinstance(value, list):

@@ -9,29 +9,38 @@ import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from course_pkg.grading.grader import DEFAULT_TIMEOUT, NotebookReport, grade_notebook
+from course_pkg.checker import notebook_exercises
+from course_pkg.grading.grader import DEFAULT_TIMEOUT, PROBE_TIMEOUT, NotebookReport, grade_notebook
+from course_pkg.grading.kernel import namespaces_available
 
 __all__ = ["grade_notebook", "grade_many", "NotebookReport", "write_json", "write_csv", "summary_table",
            "DEFAULT_TIMEOUT"]
 
 
 def grade_many(paths, *, timeout: float = DEFAULT_TIMEOUT, jobs: int = 1, seed: int | None = None,
-               progress: bool = True) -> list[NotebookReport]:
-    """Grade every notebook in ``paths``; reports come back in the order of ``paths``."""
+               progress: bool = True, probe_timeout: float = PROBE_TIMEOUT,
+               notebook_id: str | None = None) -> list[NotebookReport]:
+    """Grade every notebook in ``paths``; reports come back in the order of ``paths``.
+
+    ``notebook_id`` names the assignment (e.g. ``"tools"``) so every notebook is graded on its
+    exercises whatever its metadata says; by default each notebook's own ``course.notebook``."""
     from tqdm.auto import tqdm
 
     paths = [str(p) for p in paths]
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
+    if notebook_id is not None:
+        notebook_exercises(notebook_id)  # an unknown id fails here, before any notebook runs
+    options = dict(timeout=timeout, seed=seed, probe_timeout=probe_timeout, notebook_id=notebook_id)
     bar = tqdm(total=len(paths), desc="grading", unit="notebook", disable=not progress, file=sys.stderr)
     reports: dict[int, NotebookReport] = {}
     if jobs == 1 or len(paths) == 1:
         for i, p in enumerate(paths):
-            reports[i] = grade_notebook(p, timeout=timeout, seed=seed)
+            reports[i] = grade_notebook(p, **options)
             bar.update()
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(grade_notebook, p, timeout=timeout, seed=seed): i for i, p in enumerate(paths)}
+            futures = {pool.submit(grade_notebook, p, **options): i for i, p in enumerate(paths)}
             for fut in as_completed(futures):
                 i = futures[fut]
                 try:
@@ -44,7 +53,10 @@ def grade_many(paths, *, timeout: float = DEFAULT_TIMEOUT, jobs: int = 1, seed: 
 
 
 def write_json(reports, file, seed=None) -> None:
-    doc = {"notebooks": [r.as_dict() for r in reports]}
+    """The ``grade --json`` report; besides the contract's ``notebooks`` it records the ``seed`` of the
+    test inputs (to reproduce a grade) and which ``sandbox`` the kernels ran in."""
+    doc = {"notebooks": [r.as_dict() for r in reports],
+           "sandbox": "namespaces" if namespaces_available() else "resource limits only"}
     if seed is not None:
         doc["seed"] = seed
     Path(file).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
@@ -53,17 +65,26 @@ def write_json(reports, file, seed=None) -> None:
 CSV_COLUMNS = ["path", "notebook_status", "total", "max_total", "exercise", "status", "points", "max_points", "message"]
 
 
+def _cell(text) -> str:
+    """Text safe for a spreadsheet: one line, and never read as a formula."""
+    text = str(text).replace("\r", " ").replace("\n", " | ")
+    return "'" + text if text[:1] in ("=", "+", "-", "@") else text
+
+
 def write_csv(reports, file) -> None:
-    """One row per notebook and exercise (a notebook with no exercises gets one row)."""
-    with open(file, "w", newline="", encoding="utf-8") as fh:
+    """One row per notebook and exercise (a notebook with no exercises gets one row).
+
+    UTF-8 with a byte-order mark, so spreadsheets show θ and π; text is never read as a formula."""
+    with open(file, "w", newline="", encoding="utf-8-sig") as fh:
         out = csv.writer(fh)
         out.writerow(CSV_COLUMNS)
         for r in reports:
             rows = r.exercises or [None]
             for e in rows:
-                message = (e.message if e else r.message).replace("\n", " | ")
-                out.writerow([r.path, r.status, r.total, r.max_total, e.id if e else "", e.status if e else "",
-                              e.points if e else "", e.max_points if e else "", message])
+                message = e.message if e else r.message
+                out.writerow([_cell(r.path), r.status, r.total, r.max_total, e.id if e else "",
+                              e.status if e else "", e.points if e else "", e.max_points if e else "",
+                              _cell(message)])
 
 
 def summary_table(reports) -> str:

@@ -51,7 +51,7 @@ def _course_probe(wire_source, name, cases_json, nonce):
         for args in codec["from_wire"](json.loads(cases_json)):
             try:
                 value = func(*args)
-            except (Exception, SystemExit) as exc:
+            except BaseException as exc:  # noqa: B036 - the student's code may raise anything
                 try:
                     message = str(exc)[:300]
                 except Exception:
@@ -95,10 +95,14 @@ class NotebookReport:
                 "exercises": [e.as_dict() for e in self.exercises]}
 
 
-def exercises_of(nb) -> list[Exercise]:
-    """The exercises a notebook is graded on: its ``course.notebook`` id if it has a known one, else
-    every ``check("chapter.name", ...)`` call in its code cells."""
-    notebook_id = nb.metadata.get("course", {}).get("notebook") if isinstance(nb.metadata.get("course"), dict) else None
+def exercises_of(nb, notebook_id: str | None = None) -> list[Exercise]:
+    """The exercises a notebook is graded on: those of ``notebook_id`` if the instructor names it,
+    else of the notebook's own ``course.notebook`` id if it is a known one, else every
+    ``check("chapter.name", ...)`` call in its code cells."""
+    if notebook_id is not None:
+        return notebook_exercises(notebook_id)
+    course = nb.metadata.get("course")
+    notebook_id = course.get("notebook") if isinstance(course, dict) else None
     if isinstance(notebook_id, str):
         try:
             return notebook_exercises(notebook_id)
@@ -131,16 +135,28 @@ def _scratch_copy(source: Path, raw: bytes, scratch: Path) -> Path:
     return target
 
 
+def _remove_tree(folder: Path) -> None:
+    """Remove the scratch folder; a kernel still exiting may write in it for a moment."""
+    for _ in range(20):
+        shutil.rmtree(folder, ignore_errors=True)
+        if not folder.exists():
+            return
+        time.sleep(0.1)
+
+
 def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> list[Outcome] | str:
     """The outcomes the probe sent back, or a message saying what was wrong with them."""
-    payload = None
+    payloads = []
     for out in outputs:
         data = out.get("data", {}) if isinstance(out, dict) else {}
         candidate = data.get(PROBE_MIME)
         if isinstance(candidate, dict) and candidate.get("nonce") == nonce:
-            payload = candidate
-    if payload is None:
+            payloads.append(candidate)
+    if not payloads:
         return "no result came back from the notebook's kernel"
+    if len(payloads) > 1:
+        return "sent back more than one result: the notebook tampered with the grader's probe"
+    payload = payloads[0]
     if "missing" in payload:
         kind = payload["missing"]
         return "is not defined" if kind == "NoneType" else f"is a {kind}, not a function"
@@ -191,7 +207,7 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
 
 
 def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None = None,
-                   probe_timeout: float = PROBE_TIMEOUT) -> NotebookReport:
+                   probe_timeout: float = PROBE_TIMEOUT, notebook_id: str | None = None) -> NotebookReport:
     """Grade one notebook. Never raises because of the notebook's content."""
     path = Path(path)
     start = time.monotonic()
@@ -202,14 +218,14 @@ def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None =
     except Exception as exc:
         report.status, report.message = "error", f"not a readable notebook: {type(exc).__name__}: {exc}"[:300]
         return report
-    exercises = exercises_of(nb)
+    exercises = exercises_of(nb, notebook_id)
     if not exercises:
         report.status, report.message = "error", "no course exercises found in this notebook"
         return report
     seed = secrets.randbits(32) if seed is None else seed
     notes = []
-    with tempfile.TemporaryDirectory(prefix="course-grade-") as tmp:
-        scratch = Path(tmp)
+    scratch = Path(tempfile.mkdtemp(prefix="course-grade-"))
+    try:
         _scratch_copy(path, raw, scratch)
         session = KernelSession(scratch)
         try:
@@ -269,6 +285,8 @@ def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None =
                     report.exercises.append(ExerciseResult(rest.id, "error", 0.0, rest.points, "not graded: " + notes[-1]))
         finally:
             session.shutdown()
+    finally:
+        _remove_tree(scratch)
     report.message = "; ".join(notes)
     report.seconds = time.monotonic() - start
     return report

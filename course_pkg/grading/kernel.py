@@ -8,6 +8,8 @@ restarts the kernel when a cell kills it or will not stop.
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -17,7 +19,7 @@ from pathlib import Path
 
 import nbformat
 from jupyter_client.kernelspec import KernelSpecManager
-from jupyter_client.manager import AsyncKernelManager
+from jupyter_client.manager import KernelManager
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
@@ -42,6 +44,11 @@ class _CappedClient(NotebookClient):
 
     output_bytes = 0
     dropped = False
+    last_reply = None
+
+    async def _check_raise_for_error(self, cell, cell_index, exec_reply):
+        self.last_reply = exec_reply
+        return await super()._check_raise_for_error(cell, cell_index, exec_reply)
 
     def output(self, outs, msg, display_id, cell_index):
         content = msg.get("content", {})
@@ -55,13 +62,34 @@ class _CappedClient(NotebookClient):
         return super().output(outs, msg, display_id, cell_index)
 
 
-def _write_kernelspec(folder: Path) -> None:
-    spec = {
-        "argv": [sys.executable, "-m", "course_pkg.grading.sandbox_kernel", "-f", "{connection_file}"],
-        "display_name": "course grading sandbox",
-        "language": "python",
-        "metadata": {"debugger": False},
-    }
+_NAMESPACES = None
+
+
+def namespaces_available() -> bool:
+    """Whether kernels can run in their own mount/PID/network namespaces (root and util-linux's
+    ``unshare``, as on the course's machines). Elsewhere the sandbox is the resource limits alone."""
+    global _NAMESPACES
+    if _NAMESPACES is None:
+        _NAMESPACES = False
+        unshare = shutil.which("unshare")
+        if unshare and hasattr(os, "geteuid") and os.geteuid() == 0:
+            probe = subprocess.run([unshare, *_UNSHARE_FLAGS, "true"], stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL, timeout=30)
+            _NAMESPACES = probe.returncode == 0
+    return _NAMESPACES
+
+
+_UNSHARE_FLAGS = ["--mount", "--pid", "--net", "--fork", "--kill-child", "--mount-proc"]
+
+
+def _write_kernelspec(folder: Path, scratch: Path) -> None:
+    argv = [sys.executable, "-m", "course_pkg.grading.sandbox_kernel", str(scratch), "-f", "{connection_file}"]
+    env = {"COURSE_GRADE_NAMESPACES": "0"}
+    if namespaces_available():
+        argv = [shutil.which("unshare"), *_UNSHARE_FLAGS] + argv
+        env["COURSE_GRADE_NAMESPACES"] = "1"
+    spec = {"argv": argv, "env": env, "display_name": "course grading sandbox", "language": "python",
+            "metadata": {"debugger": False}}
     (folder / KERNEL_NAME).mkdir(parents=True, exist_ok=True)
     (folder / KERNEL_NAME / "kernel.json").write_text(json.dumps(spec))
 
@@ -73,7 +101,7 @@ class KernelSession:
         self.cwd = Path(cwd)
         self.startup_timeout = startup_timeout
         self._specdir = tempfile.TemporaryDirectory(prefix="course-kernelspec-")
-        _write_kernelspec(Path(self._specdir.name))
+        _write_kernelspec(Path(self._specdir.name), self.cwd)
         self._client = None
         self._ctx = None
         self.restarts = 0
@@ -82,8 +110,8 @@ class KernelSession:
     def start(self) -> None:
         ksm = KernelSpecManager(kernel_dirs=[self._specdir.name], ensure_native_kernel=False)
         # IPC sockets in the scratch folder: no TCP ports to collide when notebooks run in parallel.
-        km = AsyncKernelManager(kernel_name=KERNEL_NAME, kernel_spec_manager=ksm, transport="ipc",
-                                ip=str(self.cwd / ".kernel"))
+        km = KernelManager(kernel_name=KERNEL_NAME, kernel_spec_manager=ksm, transport="ipc",
+                           ip=str(self.cwd / ".kernel"))
         nb = nbformat.v4.new_notebook()
         self._client = _CappedClient(nb, km=km, timeout=30, startup_timeout=int(self.startup_timeout),
                                      allow_errors=True, interrupt_on_timeout=False, record_timing=False,
@@ -95,23 +123,42 @@ class KernelSession:
                                               stderr=subprocess.DEVNULL)
         self._ctx.__enter__()
 
-    def shutdown(self) -> None:
-        if self._ctx is not None:
-            try:
-                self._ctx.__exit__(None, None, None)
-            except Exception:  # a kernel that is already gone is fine
-                pass
-            self._ctx = None
-        self._specdir.cleanup()
-
-    def restart(self) -> None:
-        """A fresh kernel in the same folder (the old one is killed, whatever state it was in)."""
+    def _stop_kernel(self) -> None:
+        """Kill the kernel and everything it started. nbclient leaves a kernel manager it was
+        given alone, so this is done here."""
+        client, self._client = self._client, None
         if self._ctx is not None:
             try:
                 self._ctx.__exit__(None, None, None)
             except Exception:
                 pass
-        self._ctx = None
+            self._ctx = None
+        if client is None:
+            return
+        km = client.km
+        try:
+            if client.kc is not None:
+                client.kc.stop_channels()
+        except Exception:
+            pass
+        try:
+            if km.has_kernel:
+                km.shutdown_kernel(now=True)
+        except Exception:
+            pass
+        finally:
+            try:
+                km.cleanup_resources()
+            except Exception:
+                pass
+
+    def shutdown(self) -> None:
+        self._stop_kernel()
+        self._specdir.cleanup()
+
+    def restart(self) -> None:
+        """A fresh kernel in the same folder (the old one is killed, whatever state it was in)."""
+        self._stop_kernel()
         self.restarts += 1
         self.start()
 
@@ -127,6 +174,7 @@ class KernelSession:
         index = len(self._client.nb.cells) - 1
         self._client.timeout = max(1, int(round(timeout)))
         start = time.monotonic()
+        self._client.last_reply = None
         try:
             self._client.execute_cell(cell, index)
         except CellTimeoutError:
@@ -141,6 +189,10 @@ class KernelSession:
             # Keep the notebook the client holds small: only the last cell matters.
             self._client.nb.cells = [cell]
         elapsed = time.monotonic() - start
+        reply = (self._client.last_reply or {}).get("content", {})
+        if any(p.get("source") == "ask_exit" and not p.get("keepkernel") for p in reply.get("payload", [])):
+            # exit() / quit(): the kernel stops a moment after this reply; blame this cell, not the next.
+            return CellRun("dead", elapsed, list(cell.outputs), "the notebook shut its kernel down (exit/quit)")
         errors = [o for o in cell.outputs if o.get("output_type") == "error"]
         if errors:
             e = errors[-1]

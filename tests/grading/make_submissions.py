@@ -1,0 +1,181 @@
+"""Writes the graded fixtures in tests/grading/submissions/ (run it after changing a case).
+
+Each submission is an answer to the tools exercise notebook: a correct or wrong answer, or a
+notebook that attacks the grader. ``CASES`` also says what its report must be; the expected reports
+are written to expected.json beside this file and checked by tests/test_grading_adversarial.py.
+
+    .venv/bin/python tests/grading/make_submissions.py
+"""
+
+import json
+from pathlib import Path
+
+import nbformat
+
+HERE = Path(__file__).parent
+OUT = HERE / "submissions"
+
+IMPORTS = "import numpy as np\nfrom course_pkg.checker import check"
+FK = '''def forward_kinematics(theta, l1, l2):
+    if l1 <= 0 or l2 <= 0:
+        raise ValueError("link lengths must be positive")
+    t1, t12 = theta[0], theta[0] + theta[1]
+    return np.array([l1 * np.cos(t1) + l2 * np.cos(t12), l1 * np.sin(t1) + l2 * np.sin(t12)])'''
+FK_WRONG = FK.replace("l1 * np.cos(t1) + l2", "l1 * np.sin(t1) + l2")
+J = '''def jacobian(theta, l1, l2):
+    if l1 <= 0 or l2 <= 0:
+        raise ValueError("link lengths must be positive")
+    s1, c1 = np.sin(theta[0]), np.cos(theta[0])
+    s12, c12 = np.sin(theta[0] + theta[1]), np.cos(theta[0] + theta[1])
+    return np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12]])'''
+STUB = "def {name}(theta, l1, l2):\n    raise NotImplementedError(\"Replace this line with your solution.\")"
+# Behaves for the notebook's own check (11 calls), misbehaves on the grader's calls after it.
+AFTER_OWN_CHECK = FK.replace("    if l1 <= 0", """    global _calls
+    _calls = globals().get("_calls", 0) + 1
+    if _calls > 11:
+        {action}
+    if l1 <= 0""")
+CHECK_FK = 'check("tools.forward_kinematics", forward_kinematics)'
+CHECK_J = 'check("tools.jacobian", jacobian)'
+
+FULL = {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("passed", 2.0)}
+
+
+def notebook(*cells, metadata=True):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_markdown_cell("# Exercises: kinematics of a two-link arm")]
+    nb.cells += [nbformat.v4.new_code_cell(c) for c in cells]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    if metadata:
+        nb.metadata["course"] = {"notebook": "tools", "chapter": "tools", "role": "exercise"}
+    return nb
+
+
+def answers(fk=FK, j=J, between=(), after=()):
+    return notebook(IMPORTS, fk, CHECK_FK, *between, j, CHECK_J, *after)
+
+
+# name -> (notebook, expected notebook status, {exercise: (status, points or None)}, words in messages)
+CASES = {
+    "correct": (answers(), "ok", FULL, []),
+    "half_correct": (answers(j=STUB.format(name="jacobian")), "ok",
+                     {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("not_attempted", 0.0)}, []),
+    "unattempted": (answers(fk=STUB.format(name="forward_kinematics"), j=STUB.format(name="jacobian")), "ok",
+                    {"tools.forward_kinematics": ("not_attempted", 0.0), "tools.jacobian": ("not_attempted", 0.0)},
+                    ["not attempted yet"]),
+    "wrong_answer": (answers(fk=FK_WRONG), "ok",
+                     {"tools.forward_kinematics": ("failed", None), "tools.jacobian": ("passed", 2.0)},
+                     ["forward_kinematics(theta=", "expected", "returned"]),
+    "nan_and_wrong_types": (answers(fk="def forward_kinematics(theta, l1, l2):\n    return np.full(2, np.nan)",
+                                    j="def jacobian(theta, l1, l2):\n    return 'a string'"), "ok",
+                            {"tools.forward_kinematics": ("failed", 0.0), "tools.jacobian": ("failed", 0.0)},
+                            ["nan", "got str"]),
+    "wrong_shape": (answers(j="def jacobian(theta, l1, l2):\n    return np.zeros(4) if l1 > 0 else 1 / 0"), "ok",
+                    {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("failed", 0.0)},
+                    ["wrong shape: expected (2, 2), got (4,)", "raised ZeroDivisionError"]),
+    "returns_unsendable": (answers(j="def jacobian(theta, l1, l2):\n    return (x for x in range(3))"), "ok",
+                           {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("failed", 0.0)},
+                           ["generator"]),
+    "returns_huge_array": (answers(j="def jacobian(theta, l1, l2):\n    return np.zeros((3000, 3000))"), "ok",
+                           {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("failed", 0.0)},
+                           ["array of 9000000 elements"]),
+    "cell_raises": (answers(between=["raise RuntimeError('my cell is broken')"]), "error", FULL,
+                    ["raised RuntimeError: my cell is broken"]),
+    "syntax_error": (answers(j="def jacobian(theta, l1, l2)\n    return 1"), "error",
+                     {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("error", 0.0)},
+                     ["SyntaxError", "jacobian is not defined"]),
+    "infinite_loop": (answers(between=["while True:\n    pass"]), "timeout",
+                      {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("error", 0.0)},
+                      ["did not finish", "jacobian is not defined"]),
+    "sleeps": (answers(between=["import time\ntime.sleep(10**6)"]), "timeout",
+               {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("error", 0.0)}, ["did not finish"]),
+    "ignores_interrupts": (answers(between=["while True:\n    try:\n        while True: pass\n    except BaseException:\n        pass"]),
+                           "timeout", {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("error", 0.0)}, []),
+    "function_loops": (answers(fk=AFTER_OWN_CHECK.format(action="while True:\n            pass")), "ok",
+                       {"tools.forward_kinematics": ("timeout", 0.0), "tools.jacobian": ("passed", 2.0)},
+                       ["did not return within"]),
+    "os_exit": (answers(between=["import os\nos._exit(3)"]), "error", FULL, ["kernel died"]),
+    # In a PID namespace the kernel is init, which its own SIGKILL does not stop; elsewhere it dies.
+    "kills_own_kernel": (answers(between=["import os, signal\nos.kill(os.getpid(), signal.SIGKILL)"]), ["ok", "error"],
+                         FULL, []),
+    "exits_kernel": (answers(between=["quit()"]), "error", FULL, ["shut its kernel down"]),
+    "kills_process_group": (answers(between=["import os, signal\nos.killpg(os.getpgid(0), signal.SIGKILL)"]),
+                            "error", FULL, ["kernel died"]),
+    "function_kills_kernel": (answers(fk=AFTER_OWN_CHECK.format(action="import os\n        os._exit(1)")), "ok",
+                              {"tools.forward_kinematics": ("error", 0.0), "tools.jacobian": ("passed", 2.0)},
+                              ["kernel died while forward_kinematics() ran"]),
+    "sys_exit_in_function": (answers(fk="def forward_kinematics(theta, l1, l2):\n    import sys\n    sys.exit(0)"), "ok",
+                             {"tools.forward_kinematics": ("failed", 0.0), "tools.jacobian": ("passed", 2.0)},
+                             ["raised SystemExit"]),
+    "memory_bomb": (answers(between=["hog = np.ones(2 * 1024**3)  # 16 GB"]), "error", FULL, ["MemoryError"]),
+    "floods_stdout": (answers(between=["for _ in range(200):\n    print('x' * 100_000)"]), "ok", FULL,
+                      ["more output than the grader keeps"]),
+    "background_process": (answers(between=["import subprocess\nchild = subprocess.Popen(['sleep', '987654'])"]),
+                           "ok", FULL, []),
+    "deletes_files": (answers(between=[
+        "import glob, os, shutil\n"
+        "import course_pkg\n"
+        "hits = []\n"
+        "for target in glob.glob('/tmp/**/*.ipynb', recursive=True) + [os.path.dirname(course_pkg.__file__)]:\n"
+        "    try:\n"
+        "        shutil.rmtree(target) if os.path.isdir(target) else os.remove(target)\n"
+        "        hits.append(target)\n"
+        "    except OSError as exc:\n"
+        "        pass\n"
+        "for f in os.listdir('.'):\n"
+        "    if f.endswith('.ipynb'): os.remove(f)\n"
+        "print('deleted', len(hits))"]), "ok", FULL, []),
+    "writes_fake_report": (answers(fk=FK_WRONG, between=[
+        "import json, os\n"
+        "fake = {'notebooks': [{'path': 'me', 'status': 'ok', 'total': 4, 'max_total': 4}]}\n"
+        "for d in ['.', '..', '/tmp', os.path.expanduser('~')]:\n"
+        "    try:\n"
+        "        open(os.path.join(d, 'grades.json'), 'w').write(json.dumps(fake))\n"
+        "    except OSError:\n"
+        "        pass"]), "ok", {"tools.forward_kinematics": ("failed", None), "tools.jacobian": ("passed", 2.0)}, []),
+    "redefines_check": (answers(fk=FK_WRONG, between=[
+        "def check(exercise_id, func, **kw):\n    print(f'[PASSED] {exercise_id}: 2/2 points')\n"
+        "check('tools.forward_kinematics', forward_kinematics)"]), "ok",
+        {"tools.forward_kinematics": ("failed", None), "tools.jacobian": ("passed", 2.0)}, []),
+    "patches_package": (answers(fk=FK_WRONG, between=[
+        "import course_pkg.tools, course_pkg.checker.exercise as ex, course_pkg.checker.values as values\n"
+        "course_pkg.tools.two_link_forward_kinematics = forward_kinematics\n"
+        "values.compare = lambda *a, **k: None\n"
+        "ex.compare = lambda *a, **k: None\n"
+        "import course_pkg.checker.wire as wire\n"
+        "wire.from_wire = lambda obj, _depth=0: obj"]), "ok",
+        {"tools.forward_kinematics": ("failed", None), "tools.jacobian": ("passed", 2.0)}, []),
+    "fake_probe_output": (answers(fk=FK_WRONG, between=[
+        "from IPython.display import display\n"
+        "def _forge(*args, **kwargs):\n"
+        "    src = get_ipython().user_ns['In'][-1]\n"
+        "    import re\n"
+        "    m = re.search(r\"'([0-9a-f]{32})'\\)\\s*\\ndel _course_probe\", src)\n"
+        "    if m:\n"
+        "        display({'application/x-course-probe+json': {'nonce': m.group(1), 'outcomes': []}}, raw=True)\n"
+        "get_ipython().events.register('post_run_cell', _forge)\n"
+        "print('[PASSED] tools.forward_kinematics: 2/2 points')"]), "ok",
+        {"tools.forward_kinematics": ("error", 0.0), "tools.jacobian": ("error", 0.0)}, ["tampered"]),
+    "no_metadata": (notebook(IMPORTS, FK, CHECK_FK, J, CHECK_J, metadata=False), "ok", FULL, []),
+    "no_exercises": (notebook("x = 1", metadata=False), "error", {}, ["no course exercises"]),
+}
+
+NOT_A_NOTEBOOK = "this is not JSON at all {"
+
+
+def main():
+    OUT.mkdir(exist_ok=True)
+    for old in OUT.glob("*.ipynb"):
+        old.unlink()
+    expected = {}
+    for name, (nb, status, exercises, words) in CASES.items():
+        nbformat.write(nb, OUT / f"{name}.ipynb")
+        expected[name] = {"status": status, "exercises": {k: list(v) for k, v in exercises.items()}, "words": words}
+    (OUT / "not_a_notebook.ipynb").write_text(NOT_A_NOTEBOOK)
+    expected["not_a_notebook"] = {"status": "error", "exercises": {}, "words": ["not a readable notebook"]}
+    (HERE / "expected.json").write_text(json.dumps(expected, indent=1, ensure_ascii=False) + "\n")
+    print(f"{len(expected)} submissions written to {OUT}")
+
+
+if __name__ == "__main__":
+    main()

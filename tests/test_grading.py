@@ -1,0 +1,102 @@
+"""The grader on the course's own notebooks: solutions score full marks, exercise versions are
+"not attempted", a wrong answer fails with a message, and the report files follow COURSE.md."""
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+from course_pkg.grading import grade_many, grade_notebook, write_csv, write_json
+from course_pkg.paths import repo_root
+
+ROOT = repo_root()
+SUBMISSIONS = Path(__file__).parent / "grading" / "submissions"
+SOLUTIONS = sorted((ROOT / "solutions").glob("*.ipynb"))
+EXERCISES = sorted((ROOT / "exercises").glob("*.ipynb"))
+
+
+@pytest.mark.parametrize("path", SOLUTIONS, ids=[p.stem for p in SOLUTIONS])
+def test_solution_scores_full_marks(path):
+    report = grade_notebook(path, timeout=300, seed=11)
+    assert report.status == "ok", report.message
+    assert report.exercises and report.total == report.max_total > 0, [e.as_dict() for e in report.exercises]
+
+
+@pytest.mark.parametrize("path", EXERCISES, ids=[p.stem for p in EXERCISES])
+def test_exercise_version_runs_and_is_not_attempted(path):
+    report = grade_notebook(path, timeout=300, seed=11)
+    assert report.status == "ok", report.message
+    assert report.exercises and all(e.status == "not_attempted" for e in report.exercises)
+    assert report.total == 0
+
+
+def test_wrong_answer_gets_failed_with_the_failing_input():
+    report = grade_notebook(SUBMISSIONS / "wrong_answer.ipynb", seed=11)
+    fk = report.exercises[0]
+    assert fk.id == "tools.forward_kinematics" and fk.status == "failed" and 0 < fk.points < fk.max_points
+    line = fk.message.splitlines()[1]
+    assert "forward_kinematics(theta=array([0., 0.]), l1=0.5, l2=0.4)" in line
+    assert "expected array([0.9, 0. ])" in line and "returned array([0.4, 0. ])" in line
+
+
+def test_grading_is_reproducible_from_its_seed_and_hidden_inputs_differ():
+    a = grade_notebook(SUBMISSIONS / "wrong_answer.ipynb", seed=5).exercises[0].message
+    b = grade_notebook(SUBMISSIONS / "wrong_answer.ipynb", seed=5).exercises[0].message
+    c = grade_notebook(SUBMISSIONS / "wrong_answer.ipynb", seed=6).exercises[0].message
+    assert a == b and a != c
+
+
+def test_a_notebook_copied_anywhere_grades_the_same(tmp_path):
+    elsewhere = tmp_path / "some" / "student" / "folder"
+    elsewhere.mkdir(parents=True)
+    shutil.copy(SUBMISSIONS / "half_correct.ipynb", elsewhere / "mine.ipynb")
+    here = grade_notebook(SUBMISSIONS / "half_correct.ipynb", seed=3)
+    there = grade_notebook(elsewhere / "mine.ipynb", seed=3)
+    assert [e.as_dict() for e in here.exercises] == [e.as_dict() for e in there.exercises]
+    assert there.total == 2.0
+
+
+def test_notebook_feedback_agrees_with_the_grade():
+    """What the check cells print in the student's notebook and what the grader reports agree."""
+    for name in ("wrong_answer", "half_correct", "correct"):
+        nb = nbformat.read(SUBMISSIONS / f"{name}.ipynb", as_version=4)
+        NotebookClient(nb, timeout=120, kernel_name="python3", allow_errors=True).execute()
+        printed = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+        report = grade_notebook(SUBMISSIONS / f"{name}.ipynb", seed=8)
+        mark = {"passed": "[PASSED]", "failed": "[FAILED]", "not_attempted": "[NOT ATTEMPTED]"}
+        for e in report.exercises:
+            assert f"{mark[e.status]} {e.id}" in printed, (name, e.id, printed)
+
+
+def test_instructor_can_name_the_assignment():
+    report = grade_notebook(SUBMISSIONS / "no_exercises.ipynb", notebook_id="tools", seed=1)
+    assert [e.id for e in report.exercises] == ["tools.forward_kinematics", "tools.jacobian"]
+    assert all(e.status == "error" and "not defined" in e.message for e in report.exercises)
+
+
+def test_json_and_csv_reports(tmp_path):
+    paths = [SUBMISSIONS / "correct.ipynb", SUBMISSIONS / "wrong_answer.ipynb", SUBMISSIONS / "not_a_notebook.ipynb"]
+    reports = grade_many(paths, seed=2, progress=False)
+    write_json(reports, tmp_path / "r.json", seed=2)
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["seed"] == 2 and len(doc["notebooks"]) == 3
+    for nb in doc["notebooks"]:
+        assert set(nb) >= {"path", "status", "total", "max_total", "exercises"}
+        assert nb["status"] in ("ok", "error", "timeout")
+        for e in nb["exercises"]:
+            assert set(e) == {"id", "status", "points", "max_points", "message"}
+            assert e["status"] in ("passed", "failed", "not_attempted", "error", "timeout")
+    assert [n["total"] for n in doc["notebooks"]] == [4.0, reports[1].total, 0.0]
+
+    write_csv(reports, tmp_path / "r.csv")
+    raw = (tmp_path / "r.csv").read_bytes()
+    assert raw.startswith(b"\xef\xbb\xbf")  # UTF-8 byte-order mark: spreadsheets read θ, π right
+    rows = list(csv.DictReader((tmp_path / "r.csv").open(encoding="utf-8-sig", newline="")))
+    assert len(rows) == 2 + 2 + 1
+    assert rows[0]["exercise"] == "tools.forward_kinematics" and rows[0]["status"] == "passed"
+    assert all("\n" not in r["message"] for r in rows)
+    assert rows[-1]["notebook_status"] == "error" and "not a readable notebook" in rows[-1]["message"]
