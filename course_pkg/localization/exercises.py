@@ -1,0 +1,185 @@
+"""Exercises of the localization chapter (notebook ``localization``): the pieces of the filter,
+each checked against the package's reference on edge cases and seeded random inputs.
+
+Resampling exercises take the uniform draw(s) ``u`` as an argument instead of a generator, so that
+the student's answer and the reference see the same random numbers, and they return offspring
+counts n_i (the order of the indices does not matter to a particle filter).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from course_pkg.checker import Case, Exercise
+from course_pkg.localization.features import abd_labels, abd_threshold, fit_line, iepf_split, particle_weights
+from course_pkg.localization.resampling import residual_counts, rsr_counts, systematic_counts
+
+DA = np.radians(1.0)      # the chapter scanner's beam spacing
+LAM = np.radians(10.0)
+SIGMA = 0.01
+
+
+def _threshold_cases(rng):
+    cases = [
+        Case((0.0, DA, LAM, SIGMA), "edge: r_n = 0 leaves only the noise term 3 δr"),
+        Case((5.0, DA, LAM, SIGMA), "the chapter's scanner at 5 m"),
+        Case((np.array([0.5, 1.0, 2.0, 8.0]), DA, LAM, SIGMA), "an array of ranges"),
+        Case((2.0, DA, LAM, 0.0), "no noise: δr = 0"),
+        Case((2.0, 0.2, 0.2, SIGMA), "bad input: λ = Δα must raise ValueError"),
+        Case((2.0, DA, LAM, -0.01), "bad input: negative δr must raise ValueError"),
+        Case((-1.0, DA, LAM, SIGMA), "bad input: negative range must raise ValueError"),
+    ]
+    for _ in range(4):
+        da = float(rng.uniform(0.002, 0.03))
+        cases.append(Case((rng.uniform(0.1, 10, size=3), da, float(rng.uniform(0.1, 0.5)),
+                           float(rng.uniform(0, 0.03))), "random ranges and parameters"))
+    return cases
+
+
+def _wall_ranges(n, dist, angle0, da):
+    """Ranges of n beams (spacing da, first at angle0) onto the wall x = dist."""
+    a = angle0 + np.arange(n) * da
+    return dist / np.cos(a)
+
+
+def _labels_cases(rng):
+    two_walls = np.concatenate([_wall_ranges(20, 2.0, -0.3, DA), _wall_ranges(20, 4.0, -0.3 + 20 * DA, DA)])
+    grazing = _wall_ranges(30, 1.0, np.radians(50), DA)                 # wall seen at a grazing angle
+    cases = [
+        Case((np.zeros(0), DA, LAM, SIGMA), "edge: empty scan gives no labels"),
+        Case((np.array([3.0]), DA, LAM, SIGMA), "edge: a single beam"),
+        Case((np.full(12, 2.0), DA, LAM, SIGMA), "edge: a circle of radius 2 m around the sensor, one cluster"),
+        Case((two_walls, DA, LAM, SIGMA), "a near wall, then a far one: two clusters"),
+        Case((grazing, DA, LAM, SIGMA), "a wall at a grazing angle"),
+        Case((np.array([2.0, 2.0, 5.0, 5.0, 2.0]), DA, LAM, SIGMA), "jumps in and out"),
+        Case((np.array([1.0, 2.0]), DA, DA / 2, SIGMA), "bad input: λ < Δα must raise ValueError"),
+        Case((np.array([1.0, -2.0]), DA, LAM, SIGMA), "bad input: a negative range must raise ValueError"),
+    ]
+    for _ in range(4):
+        n = int(rng.integers(10, 60))
+        r = np.repeat(rng.uniform(0.5, 6.0, size=4), n // 4 + 1)[:n] + rng.normal(0, SIGMA, n)
+        cases.append(Case((np.abs(r), DA, LAM, SIGMA), "random piecewise-constant scan with noise"))
+    return cases
+
+
+def _polyline(corners, per_edge, rng=None, noise=0.0):
+    pts = []
+    for a, b in zip(corners[:-1], corners[1:]):
+        t = np.linspace(0, 1, per_edge, endpoint=False)
+        pts.append(np.outer(1 - t, a) + np.outer(t, b))
+    pts.append(np.array([corners[-1]]))
+    p = np.vstack(pts)
+    if rng is not None and noise:
+        p = p + rng.normal(0, noise, p.shape)
+    return p
+
+
+def _iepf_cases(rng):
+    cases = [
+        Case((np.zeros((0, 2)), 0.05), "edge: no point, no segment"),
+        Case((np.array([[1.0, 2.0]]), 0.05), "edge: one point"),
+        Case((np.array([[0.0, 0.0], [1.0, 0.0]]), 0.05), "edge: two points"),
+        Case((_polyline(np.array([[0.0, 0.0], [3.0, 0.0]]), 10), 0.05), "a straight line: one segment"),
+        Case((_polyline(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), 10), 0.05), "an L: two segments"),
+        Case((_polyline(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 1.0]]), 8), 0.05), "a zig-zag: three"),
+        Case((np.array([[0.0, 0.0], [1.0, 0.0]]), 0.0), "bad input: threshold 0 must raise ValueError"),
+    ]
+    for _ in range(4):
+        k = int(rng.integers(2, 5))
+        corners = np.cumsum(rng.uniform(-2, 2, size=(k + 1, 2)), axis=0)
+        cases.append(Case((_polyline(corners, int(rng.integers(6, 15)), rng, 0.003), 0.05),
+                          "random polyline with 3 mm noise"))
+    return cases
+
+
+def _fit_cases(rng):
+    x = np.linspace(0.0, 2.0, 11)
+    cases = [
+        Case((np.column_stack([x, np.full_like(x, 1.5)]),), "edge: the horizontal line y = 1.5 (α = π/2)"),
+        Case((np.column_stack([np.full_like(x, -2.0), x]),), "edge: the vertical line x = −2 (α = π, ρ = 2)"),
+        Case((np.column_stack([x, 3.0 - x]),), "a line at 45°"),
+        Case((np.array([[1.0, 0.0], [0.0, 1.0]]),), "edge: two points"),
+        Case((np.array([[1.0, 1.0]]),), "bad input: one point must raise ValueError"),
+        Case((np.array([[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]]),), "bad input: coincident points must raise ValueError"),
+    ]
+    for _ in range(5):
+        alpha = rng.uniform(-np.pi, np.pi)
+        rho = rng.uniform(0.2, 8.0)
+        t = rng.uniform(-2, 2, size=int(rng.integers(5, 40)))
+        n, d = np.array([np.cos(alpha), np.sin(alpha)]), np.array([-np.sin(alpha), np.cos(alpha)])
+        pts = rho * n + np.outer(t, d) + rng.normal(0, 0.01, (len(t), 2))
+        cases.append(Case((pts,), "random line with 1 cm noise"))
+    return cases
+
+
+def _weight_cases(rng, with_u: str):
+    """Weights (and u) for the resampling exercises; ``with_u``: 'scalar' or 'array'."""
+    def u_for(n):
+        return float(rng.random()) if with_u == "scalar" else rng.random(n)
+
+    edge = [
+        (np.array([0.0, 0.0, 1.0, 0.0]), "edge: one dominant weight"),
+        (np.full(8, 0.125), "edge: uniform weights"),
+        (np.array([1.0]), "edge: N = 1"),
+        (np.array([0.3, 0.7]), "edge: tiny N = 2"),
+        (np.array([2.0, 6.0, 2.0]), "unnormalised weights (normalise them)"),
+        (np.array([1e-9, 1.0, 1e-9, 1e-9, 3.0]), "a few heavy weights among tiny ones"),
+    ]
+    cases = [Case((w, 0.5 if with_u == "scalar" else np.full(len(w), 0.5)), label) for w, label in edge]
+    bad = [(np.zeros(4), "bad input: all-zero weights must raise ValueError"),
+           (np.array([0.5, -0.1, 0.6]), "bad input: a negative weight must raise ValueError"),
+           (np.array([0.5, np.nan, 0.5]), "bad input: NaN must raise ValueError"),
+           (np.zeros(0), "bad input: no weights must raise ValueError")]
+    cases += [Case((w, 0.5 if with_u == "scalar" else np.full(len(w), 0.5)), label) for w, label in bad]
+    for _ in range(6):
+        n = int(rng.integers(3, 60))
+        w = rng.random(n) ** 3
+        cases.append(Case((w, u_for(n)), "random weights"))
+    return cases
+
+
+def _particle_weight_cases(rng):
+    cases = [
+        Case((np.array([2.0]), np.array([[2.0], [2.0], [2.0]]), 0.01), "edge: identical particles weigh alike"),
+        Case((np.array([2.0, 1.0]), np.array([[2.0, 1.0], [2.3, 1.0], [2.0, 0.5]]), 0.0025), "two lines, three particles"),
+        Case((np.array([1.0]), np.array([[1.0], [9.0]]), 0.0025), "edge: one far particle underflows, must not give NaN"),
+        Case((np.zeros(0), np.zeros((4, 0)), 0.01), "edge: no matched line: uniform weights"),
+        Case((np.array([1.0]), np.array([[1.0]]), 0.0), "bad input: R = 0 must raise ValueError"),
+        Case((np.array([1.0, 2.0]), np.array([[1.0, 2.0, 3.0]]), 0.01), "bad input: shapes that do not match"),
+    ]
+    for _ in range(5):
+        k, m = int(rng.integers(1, 6)), int(rng.integers(2, 30))
+        obs = rng.uniform(0.3, 8, size=k)
+        pred = obs + rng.normal(0, 0.1, size=(m, k))
+        cases.append(Case((obs, pred, float(rng.uniform(0.001, 0.02))), "random lines and particles"))
+    return cases
+
+
+EXERCISES = [
+    Exercise(id="localization.abd_threshold", function="abd_threshold", reference=abd_threshold,
+             make_cases=_threshold_cases, points=1.0,
+             summary="eq. (4): the ABD distance threshold D_thd for a range r_n"),
+    Exercise(id="localization.abd_clustering", function="abd_labels", reference=abd_labels,
+             make_cases=_labels_cases, points=2.0,
+             summary="eqs. (3)-(4): label each beam of a scan with its ABD cluster"),
+    Exercise(id="localization.iepf_split", function="iepf_split", reference=iepf_split,
+             make_cases=_iepf_cases, points=2.0,
+             summary="Iterative End-Point Fit: split a cluster into line segments"),
+    Exercise(id="localization.line_fit", function="fit_line", reference=fit_line, make_cases=_fit_cases,
+             points=2.0, summary="eqs. (5)-(8), corrected: the least-squares line [ρ, α]"),
+    Exercise(id="localization.systematic_resampling", function="systematic_counts", reference=systematic_counts,
+             make_cases=lambda rng: _weight_cases(rng, "scalar"), points=1.0,
+             summary="offspring counts of systematic resampling for an offset u"),
+    Exercise(id="localization.residual_resampling", function="residual_counts", reference=residual_counts,
+             make_cases=lambda rng: _weight_cases(rng, "array"), points=2.0,
+             summary="offspring counts of residual resampling (multinomial on the residuals)"),
+    Exercise(id="localization.rsr_resampling", function="rsr_counts", reference=rsr_counts,
+             make_cases=lambda rng: _weight_cases(rng, "scalar"), points=2.0,
+             summary="offspring counts of residual-systematic resampling (Bolić's one-pass loop)"),
+    Exercise(id="localization.particle_weights", function="particle_weights", reference=particle_weights,
+             make_cases=_particle_weight_cases, points=1.0,
+             summary="eq. (9): normalised Gaussian particle weights from matched lines"),
+]
+
+#: Exercise notebooks of this chapter and the exercises each one grades.
+NOTEBOOKS = {"localization": [e.id for e in EXERCISES]}
