@@ -19,7 +19,8 @@ from pathlib import Path
 
 import nbformat
 from jupyter_client.kernelspec import KernelSpecManager
-from jupyter_client.manager import KernelManager
+from jupyter_client.manager import AsyncKernelManager
+from jupyter_core.utils import run_sync
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
@@ -110,8 +111,8 @@ class KernelSession:
     def start(self) -> None:
         ksm = KernelSpecManager(kernel_dirs=[self._specdir.name], ensure_native_kernel=False)
         # IPC sockets in the scratch folder: no TCP ports to collide when notebooks run in parallel.
-        km = KernelManager(kernel_name=KERNEL_NAME, kernel_spec_manager=ksm, transport="ipc",
-                           ip=str(self.cwd / ".kernel"))
+        km = AsyncKernelManager(kernel_name=KERNEL_NAME, kernel_spec_manager=ksm, transport="ipc",
+                                ip=str(self.cwd / ".kernel"))
         nb = nbformat.v4.new_notebook()
         self._client = _CappedClient(nb, km=km, timeout=30, startup_timeout=int(self.startup_timeout),
                                      allow_errors=True, interrupt_on_timeout=False, record_timing=False,
@@ -143,12 +144,12 @@ class KernelSession:
             pass
         try:
             if km.has_kernel:
-                km.shutdown_kernel(now=True)
+                run_sync(km.shutdown_kernel)(now=True)
         except Exception:
             pass
         finally:
             try:
-                km.cleanup_resources()
+                run_sync(km.cleanup_resources)()
             except Exception:
                 pass
 
