@@ -5,8 +5,9 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-# In the book and in tests, 3D views reference one shared copy of the meshcat viewer (see course_pkg.viz).
-export COURSE_3D := book
+# Building or testing the book: 3D views load one shared copy of the meshcat viewer, progress bars
+# print their final line only (course_pkg.viz, course_pkg.progress).
+export COURSE_BOOK := 1
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
 .PHONY: help venv book test test-unit test-notebooks exercises constraints clean

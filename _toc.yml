@@ -12,3 +12,32 @@ parts:
           - file: book/tools/control
           - file: book/tools/opencv
           - file: book/tools/exercises
+  - caption: Papers
+    chapters:
+      - file: book/impedance/index
+        sections:
+          - file: book/impedance/model
+          - file: book/impedance/identification
+          - file: book/impedance/computed_torque
+          - file: book/impedance/observer
+          - file: book/impedance/impedance
+          - file: book/impedance/results
+          - file: book/impedance/exercises
+      - file: book/localization/index
+        sections:
+          - file: book/localization/robot
+          - file: book/localization/prediction
+          - file: book/localization/weights
+          - file: book/localization/resampling
+          - file: book/localization/filter
+          - file: book/localization/results
+          - file: book/localization/exercises
+      - file: book/shaping/index
+        sections:
+          - file: book/shaping/model
+          - file: book/shaping/modal
+          - file: book/shaping/shapers
+          - file: book/shaping/ace
+          - file: book/shaping/simulations
+          - file: book/shaping/results
+          - file: book/shaping/exercises

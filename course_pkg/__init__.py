@@ -20,3 +20,16 @@ __version__ = "0.1.0"
 CHAPTERS = ("impedance", "localization", "fuzzy", "vision", "shaping", "restaurant")
 #: Chapters of the book that are not papers but still have exercises.
 EXTRA_EXERCISE_CHAPTERS = ("tools",)
+
+
+def chapter_module(chapter: str, part: str):
+    """``course_pkg.<chapter>.<part>`` (e.g. ``reproduce``, ``bench``, ``exercises``), or ``None``
+    when the chapter has no such part yet. Errors inside an existing module are not hidden."""
+    import importlib
+
+    try:
+        return importlib.import_module(f"course_pkg.{chapter}.{part}")
+    except ModuleNotFoundError as exc:
+        if exc.name in (f"course_pkg.{chapter}", f"course_pkg.{chapter}.{part}"):
+            return None
+        raise

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import sys
 from pathlib import Path
 
-from course_pkg import CHAPTERS
+from course_pkg import CHAPTERS, chapter_module
 
 
 class _Parser(argparse.ArgumentParser):
@@ -18,14 +17,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _chapter_module(chapter: str, part: str):
-    """``course_pkg.<chapter>.<part>``, or None when the chapter has none yet."""
-    try:
-        return importlib.import_module(f"course_pkg.{chapter}.{part}")
-    except ModuleNotFoundError as exc:
-        if exc.name in (f"course_pkg.{chapter}", f"course_pkg.{chapter}.{part}"):
-            return None
-        raise
+_chapter_module = chapter_module  # a module-level name, so tests can stand in for it
 
 
 def chapters_with(part: str) -> list[str]:

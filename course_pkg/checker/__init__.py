@@ -12,9 +12,7 @@ expected values in its own process, on inputs drawn from a seed the notebook nev
 
 from __future__ import annotations
 
-import importlib
-
-from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS
+from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
 from course_pkg.checker.exercise import (PUBLIC_SEED, Case, Exercise, ExerciseResult, Outcome, evaluate,
                                          run_checks)
 
@@ -25,12 +23,7 @@ __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_che
 def _chapter_module(chapter: str):
     if chapter not in CHAPTERS + EXTRA_EXERCISE_CHAPTERS:
         raise ValueError(f"unknown chapter {chapter!r}; chapters: {', '.join(CHAPTERS + EXTRA_EXERCISE_CHAPTERS)}")
-    try:
-        return importlib.import_module(f"course_pkg.{chapter}.exercises")
-    except ModuleNotFoundError as exc:
-        if exc.name in (f"course_pkg.{chapter}", f"course_pkg.{chapter}.exercises"):
-            return None
-        raise
+    return chapter_module(chapter, "exercises")
 
 
 def get_exercise(exercise_id: str) -> Exercise:

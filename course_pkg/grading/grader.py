@@ -206,9 +206,72 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
     return evaluate(exercise, cases, expected, got), run.status
 
 
+class _Grading:
+    """The state of grading one notebook: its kernel, the cells that ran, the report being written."""
+
+    def __init__(self, session: KernelSession, report: NotebookReport, probe_timeout: float):
+        self.session, self.report, self.probe_timeout = session, report, probe_timeout
+        self.executed: list[str] = []  # sources of the cells that ran to their end (ok or error)
+        self.notes: list[str] = []
+
+    def flag(self, status: str, note: str) -> None:
+        """Record a problem; the notebook's status keeps its worst (timeout > error > ok)."""
+        rank = {"ok": 0, "error": 1, "timeout": 2}
+        if rank[status] > rank[self.report.status]:
+            self.report.status = status
+        self.notes.append(note)
+
+    def recover(self) -> bool:
+        """A fresh kernel with the cells that ran before replayed; False when that is not possible."""
+        if self.session.restarts >= MAX_RESTARTS:
+            return False
+        self.session.restart()
+        return all(self.session.run(src, max(self.probe_timeout, 10.0)).status in ("ok", "error")
+                   for src in self.executed)
+
+    def run_cells(self, nb, timeout: float) -> bool:
+        """Run the student's code cells within ``timeout`` s in all; False if the kernel is lost."""
+        deadline = time.monotonic() + timeout
+        for index, cell in enumerate(nb.cells):
+            if cell.cell_type != "code" or not cell.source.strip():
+                continue
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self.flag("timeout", f"the notebook's time limit of {timeout:g} s ran out before cell {index + 1}")
+                return True
+            run = self.session.run(cell.source, remaining)
+            if run.status in ("ok", "error"):
+                self.executed.append(cell.source)
+                if run.status == "error":
+                    self.flag("error", f"cell {index + 1} raised {run.error}")
+                continue
+            if run.status == "timeout":
+                self.flag("timeout", f"cell {index + 1} did not finish within the notebook's time limit of {timeout:g} s")
+                return self.recover()  # the time is used up: grade what was defined before this cell
+            self.flag("error", f"cell {index + 1}: {run.error}")
+            if not self.recover():
+                return False
+        return True
+
+    def grade_exercises(self, exercises, seed: int, kernel_alive: bool) -> None:
+        for exercise in exercises:
+            if not kernel_alive:
+                self.report.exercises.append(ExerciseResult(exercise.id, "error", 0.0, exercise.points,
+                                                            "not graded: the kernel could not be restarted"))
+                continue
+            result, status = _grade_exercise(self.session, exercise, seed, self.probe_timeout)
+            self.report.exercises.append(result)
+            if status in ("timeout", "dead"):
+                kernel_alive = self.recover()
+
+
 def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None = None,
                    probe_timeout: float = PROBE_TIMEOUT, notebook_id: str | None = None) -> NotebookReport:
-    """Grade one notebook. Never raises because of the notebook's content."""
+    """Grade one notebook. Never raises because of the notebook's content.
+
+    ``timeout`` limits running the notebook's cells (s, in all); ``probe_timeout`` limits each
+    exercise's test calls; ``notebook_id`` names the assignment (default: the notebook's metadata).
+    """
     path = Path(path)
     start = time.monotonic()
     report = NotebookReport(str(path), "ok")
@@ -223,70 +286,24 @@ def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None =
         report.status, report.message = "error", "no course exercises found in this notebook"
         return report
     seed = secrets.randbits(32) if seed is None else seed
-    notes = []
     scratch = Path(tempfile.mkdtemp(prefix="course-grade-"))
+    session = KernelSession(scratch)
+    grading = _Grading(session, report, probe_timeout)
     try:
         _scratch_copy(path, raw, scratch)
-        session = KernelSession(scratch)
-        try:
-            session.start()
-            executed: list[str] = []
-
-            def recover(reason: str) -> bool:
-                """Restart the kernel and replay the cells that ran before; False when out of restarts."""
-                if session.restarts >= MAX_RESTARTS:
-                    return False
-                session.restart()
-                for src in executed:
-                    if session.run(src, max(probe_timeout, 10.0)).status in ("timeout", "dead"):
-                        return False
-                return True
-
-            deadline = time.monotonic() + timeout
-            code_cells = [(i, c.source) for i, c in enumerate(nb.cells) if c.cell_type == "code" and c.source.strip()]
-            for number, (index, source) in enumerate(code_cells):
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    report.status = "timeout"
-                    notes.append(f"the notebook's time limit of {timeout:g} s ran out before cell {index + 1}")
-                    break
-                run = session.run(source, remaining)
-                if run.status in ("ok", "error"):
-                    executed.append(source)
-                    if run.status == "error" and report.status == "ok":
-                        report.status = "error"
-                        notes.append(f"cell {index + 1} raised {run.error}")
-                    continue
-                if run.status == "timeout":
-                    report.status = "timeout"
-                    notes.append(f"cell {index + 1} did not finish within the notebook's time limit of {timeout:g} s")
-                else:
-                    if report.status == "ok":
-                        report.status = "error"
-                    notes.append(f"cell {index + 1}: {run.error}")
-                if not recover(run.status) or run.status == "timeout":
-                    break
-            for exercise in exercises:
-                result, status = _grade_exercise(session, exercise, seed, probe_timeout)
-                report.exercises.append(result)
-                if status in ("timeout", "dead") and not recover(status):
-                    for rest in exercises[len(report.exercises):]:
-                        report.exercises.append(ExerciseResult(rest.id, "error", 0.0, rest.points,
-                                                               "not graded: the kernel could not be restarted"))
-                    break
-            if session.output_dropped:
-                notes.append("the notebook printed more output than the grader keeps; the rest was dropped")
-        except Exception as exc:  # the kernel would not start, or the connection broke
-            report.status = "error"
-            notes.append(f"grading stopped: {type(exc).__name__}: {exc}"[:300])
-            graded = {e.id for e in report.exercises}
-            for rest in exercises:
-                if rest.id not in graded:
-                    report.exercises.append(ExerciseResult(rest.id, "error", 0.0, rest.points, "not graded: " + notes[-1]))
-        finally:
-            session.shutdown()
+        session.start()
+        alive = grading.run_cells(nb, timeout)
+        grading.grade_exercises(exercises, seed, alive)
+        if session.output_dropped:
+            grading.notes.append("the notebook printed more output than the grader keeps; the rest was dropped")
+    except Exception as exc:  # the kernel would not start, or its connection broke
+        grading.flag("error", f"grading stopped: {type(exc).__name__}: {exc}"[:300])
+        graded = {e.id for e in report.exercises}
+        report.exercises += [ExerciseResult(e.id, "error", 0.0, e.points, "not graded: " + grading.notes[-1])
+                             for e in exercises if e.id not in graded]
     finally:
+        session.shutdown()
         _remove_tree(scratch)
-    report.message = "; ".join(notes)
+    report.message = "; ".join(grading.notes)
     report.seconds = time.monotonic() - start
     return report

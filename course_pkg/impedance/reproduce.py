@@ -49,8 +49,8 @@ def run_all(quick: bool = False, progress: bool = False) -> dict:
     steps = ["identification", "table2", "table3", "biceps", "shoulder", "rehab", "aerobic"]
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=len(steps), desc="experiments")
+        from course_pkg.progress import progress
+        bar = progress(total=len(steps), desc="experiments")
     def tick():
         if bar is not None:
             bar.update(1)

@@ -177,8 +177,8 @@ def aerobic_sweep(ratios, T: float = 6.0, phi_model=PHI_PAPER, progress: bool = 
         raise ValueError(f"ratios must be >= 3 increasing positive numbers, got {ratios!r}")
     it = r
     if progress:
-        from tqdm.auto import tqdm
-        it = tqdm(r, desc="damper sweep")
+        from course_pkg.progress import progress
+        it = progress(r, desc="damper sweep")
     power = np.array([mean_power(aerobic(AEROBIC_USER["b0"] * x, T, phi_model)) for x in it])
     i = int(np.clip(np.argmax(power), 1, r.size - 2))
     x, y = np.log(r[i - 1:i + 2]), power[i - 1:i + 2]

@@ -126,8 +126,8 @@ def simulate(cfg: LoopConfig, progress: bool = False) -> Log:
     user = cfg.user
     iterator = range(n)
     if progress:
-        from tqdm.auto import tqdm
-        iterator = tqdm(iterator, desc="closed loop", leave=False)
+        from course_pkg.progress import progress
+        iterator = progress(iterator, desc="closed loop", leave=False)
     for k in iterator:
         t = k * dt
         q = skel.getPositions()

@@ -71,8 +71,8 @@ def sweep(methods=METHODS + ("odometry",), seeds=range(QUICK_SEEDS), processes: 
     jobs = [(m, int(s), float(max_time)) for s in seeds for m in methods]
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=len(jobs), desc="route runs")
+        from course_pkg.progress import progress
+        bar = progress(total=len(jobs), desc="route runs")
     out = []
     if processes is None or processes > 1:
         with ProcessPoolExecutor(max_workers=processes) as pool:

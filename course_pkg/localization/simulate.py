@@ -97,8 +97,8 @@ def run_route(method: str = "rsr", seed: int = 0, n_particles: int | None = None
     last_scan = None
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=n_steps, desc=f"route, {method}", leave=False)
+        from course_pkg.progress import progress
+        bar = progress(total=n_steps, desc=f"route, {method}", leave=False)
     distance = 0.0
     prev = start[:2].copy()
     for step in range(n_steps):

@@ -9,11 +9,13 @@ environment variable ``COURSE_3D``:
 ``book``
     the same snapshot, but the ~850 KB viewer script is *not* inlined: it is loaded from the book's
     ``_static/meshcat/main.min.js``, which the Sphinx extension :mod:`course_pkg.sphinxext` copies
-    there once. The Makefile sets this mode for ``make book`` and ``make test``.
+    there once.
 ``live``
     a real meshcat server (a subprocess on localhost) shown in an iframe; later commands update it.
 
-Every snapshot can be rotated, zoomed, and its animation played from the viewer's control panel.
+``COURSE_3D`` unset means ``book`` while the book is built or tested (``COURSE_BOOK=1``, set by the
+Makefile) and ``inline`` otherwise. Every snapshot can be rotated, zoomed, and its animation played
+from the viewer's control panel.
 """
 
 from __future__ import annotations
@@ -55,7 +57,8 @@ class _RecordingWindow:
 
 
 def _mode_from_env() -> str:
-    mode = os.environ.get("COURSE_3D", "inline").strip().lower() or "inline"
+    default = "book" if os.environ.get("COURSE_BOOK") == "1" else "inline"
+    mode = os.environ.get("COURSE_3D", default).strip().lower() or default
     if mode not in MODES:
         raise ValueError(f"COURSE_3D must be one of {', '.join(MODES)}, got {mode!r}")
     return mode
