@@ -80,7 +80,8 @@ def namespaces_available() -> bool:
     return _NAMESPACES
 
 
-_UNSHARE_FLAGS = ["--mount", "--pid", "--net", "--fork", "--kill-child", "--mount-proc"]
+# Private mount propagation: the read-only remount inside never reaches the host.
+_UNSHARE_FLAGS = ["--mount", "--propagation", "private", "--pid", "--net", "--fork", "--kill-child", "--mount-proc"]
 
 
 def _write_kernelspec(folder: Path, scratch: Path) -> None:
