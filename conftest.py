@@ -8,7 +8,6 @@ so the book and the tests execute the same source. Plain Markdown pages (no code
 from __future__ import annotations
 
 import nbformat
-import pytest
 
 try:
     from nbval.plugin import IPyNbFile

@@ -6,7 +6,6 @@ the grader must finish, and nothing outside the scratch folders may change."""
 
 import hashlib
 import json
-import os
 import shutil
 import subprocess
 from pathlib import Path
