@@ -100,3 +100,15 @@ def test_json_and_csv_reports(tmp_path):
     assert rows[0]["exercise"] == "tools.forward_kinematics" and rows[0]["status"] == "passed"
     assert all("\n" not in r["message"] for r in rows)
     assert rows[-1]["notebook_status"] == "error" and "not a readable notebook" in rows[-1]["message"]
+
+
+def test_without_namespaces_the_limits_only_sandbox_still_grades(monkeypatch):
+    """Off the course's machines (no root or no unshare) kernels run under resource limits only."""
+    import course_pkg.grading.kernel as kernel
+
+    monkeypatch.setattr(kernel, "_NAMESPACES", False)
+    correct = grade_notebook(SUBMISSIONS / "correct.ipynb", seed=4)
+    wrong = grade_notebook(SUBMISSIONS / "wrong_answer.ipynb", seed=4)
+    bomb = grade_notebook(SUBMISSIONS / "memory_bomb.ipynb", seed=4)
+    assert correct.total == 4.0 and wrong.exercises[0].status == "failed"
+    assert bomb.status == "error" and "MemoryError" in bomb.message and bomb.total == 4.0
