@@ -22,7 +22,7 @@ from jupyter_client.kernelspec import KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
 from jupyter_core.utils import run_sync
 from nbclient import NotebookClient
-from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
+from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
 KERNEL_NAME = "course-grading-sandbox"
 #: Output a notebook may produce in all (bytes of text and data); the rest is dropped.
@@ -183,8 +183,6 @@ class KernelSession:
             return CellRun("timeout", time.monotonic() - start, list(cell.outputs), f"did not finish within {timeout:.0f} s")
         except DeadKernelError:
             return CellRun("dead", time.monotonic() - start, list(cell.outputs), "the kernel died (os._exit, a crash or the memory limit)")
-        except CellExecutionError as exc:  # only with allow_errors=False; kept for safety
-            return CellRun("error", time.monotonic() - start, list(cell.outputs), str(exc).splitlines()[-1:][0] if str(exc) else "error")
         except Exception as exc:  # a broken kernel connection: treat like a dead kernel
             return CellRun("dead", time.monotonic() - start, list(cell.outputs), f"{type(exc).__name__}: {exc}")
         finally:

@@ -114,27 +114,28 @@ def _load_feedforward(Mz, Bz, Kz, gz, x0=(0.0, 0.0)):
     return ff
 
 
+def _out_and_back(params: dict, start, turn, stroke_time: float, T, phi_model, force_source: str) -> Log:
+    """A weight-training exercise: the user moves the handle from ``start`` to ``turn`` and back
+    (``stroke_time`` s each way) against the impedance ``params``, after the initial hold."""
+    plan, total = strokes([start, turn, start], [stroke_time, stroke_time], [1.0, 1.0])
+    plan = _delayed(plan, HOLD)
+    user = SimulatedUser(plan, F0=70.0, b0=60.0, feedforward=_delayed_ff(_load_feedforward(**params), HOLD))
+    imp = ImpedanceController(**params, p0=start)
+    return simulate(LoopConfig(T=T or total + HOLD, mode="impedance", impedance=imp, user=user, phi_model=phi_model,
+                               force_source=force_source, hold_time=HOLD))
+
+
 def biceps(T: float | None = None, phi_model=PHI_PAPER, force_source: str = "observer", lift_time: float = 5.0) -> Log:
     """Biceps training: virtual mass M = 4 kg under g_z = [10 0]ᵀ, B = 50 N s/m, K = 0, lifted from
     (0.45, 0.4) m to (0.2, 0.4) m (x points down) and lowered again. x0 is not printed in the paper
     and does not matter (K = 0); ẋ0 = 0."""
-    plan, total = strokes([(0.45, 0.4), (0.2, 0.4), (0.45, 0.4)], [lift_time, lift_time], [1.0, 1.0])
-    plan = _delayed(plan, HOLD)
-    user = SimulatedUser(plan, F0=70.0, b0=60.0, feedforward=_delayed_ff(_load_feedforward(**BICEPS), HOLD))
-    imp = ImpedanceController(**BICEPS, p0=(0.45, 0.4))
-    return simulate(LoopConfig(T=T or total + HOLD, mode="impedance", impedance=imp, user=user, phi_model=phi_model,
-                               force_source=force_source, hold_time=HOLD))
+    return _out_and_back(BICEPS, (0.45, 0.4), (0.2, 0.4), lift_time, T, phi_model, force_source)
 
 
 def shoulder(T: float | None = None, phi_model=PHI_PAPER, force_source: str = "observer", stretch_time: float = 5.0) -> Log:
     """Shoulder training: spring K = 80 N/m around x0 = (0.2, 0.2) m, M = 4 kg, B = 50 N s/m,
     stretched from (0.2, 0.2) m to (0.2, 0.7) m and released back."""
-    plan, total = strokes([(0.2, 0.2), (0.2, 0.7), (0.2, 0.2)], [stretch_time, stretch_time], [1.0, 1.0])
-    plan = _delayed(plan, HOLD)
-    user = SimulatedUser(plan, F0=70.0, b0=60.0, feedforward=_delayed_ff(_load_feedforward(**SHOULDER), HOLD))
-    imp = ImpedanceController(**SHOULDER, p0=(0.2, 0.2))
-    return simulate(LoopConfig(T=T or total + HOLD, mode="impedance", impedance=imp, user=user, phi_model=phi_model,
-                               force_source=force_source, hold_time=HOLD))
+    return _out_and_back(SHOULDER, (0.2, 0.2), (0.2, 0.7), stretch_time, T, phi_model, force_source)
 
 
 def rehabilitation(T: float = 16.0, phi_model=PHI_PAPER, force_source: str = "observer") -> Log:
