@@ -153,3 +153,95 @@ def test_filterpy_residual_defect_is_what_course_md_says():
     ours = np.array([R.offspring_counts(loc.residual_resample(w, np.random.default_rng(i)), 3) for i in range(3000)])
     assert np.allclose(ours.mean(axis=0), 3 * w, atol=0.05)        # ours is unbiased
     assert not np.allclose(counts.mean(axis=0), 3 * w, atol=0.05)  # filterpy's is not
+
+
+def test_guide_table_inversion_equals_binary_search():
+    """Guide-table inversion returns searchsorted's parent for every point, crowded buckets included."""
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        n = int(rng.integers(1, 200))
+        w = rng.random(n) ** 4 * (rng.random(n) < 0.7)          # zero-width intervals too
+        if trial % 3 == 0:
+            w[int(rng.integers(n))] += 50.0 * n                  # one huge interval: crowded buckets
+        if not w.sum() > 0:
+            continue
+        c = np.cumsum(w)
+        v = rng.random(int(rng.integers(1, 300))) * c[-1]
+        v[0] = np.nextafter(c[-1], 0)                           # the top of the range
+        assert np.array_equal(R.guide_table_inversion(c, v), np.searchsorted(c, v, side="right"))
+
+
+def test_guide_table_inversion_bad_input():
+    with pytest.raises(ValueError, match="c must"):
+        R.guide_table_inversion([1.0, 0.5], [0.1])
+    with pytest.raises(ValueError, match="c must"):
+        R.guide_table_inversion([0.0, 0.0], [0.0])
+    with pytest.raises(ValueError, match="v must"):
+        R.guide_table_inversion([1.0, 2.0], [2.0])
+
+
+@pytest.mark.parametrize("block", [1, 3, 5])
+def test_residual_in_small_blocks_matches_theory(monkeypatch, block):
+    """The blocked two-stage draw (blocks, then particles within a block) has residual
+    resampling's mean and variance whatever the block size."""
+    monkeypatch.setattr(R, "BLOCK", block)
+    rng = np.random.default_rng(12)
+    n, T = len(WEIGHTS), 6000
+    counts = np.array([R.offspring_counts(loc.residual_resample(WEIGHTS, rng), n) for _ in range(T)])
+    var_th = R.offspring_variance_theory(WEIGHTS, "residual")
+    assert np.all(counts >= np.floor(n * WEIGHTS)) and np.all(counts.sum(axis=1) == n)
+    assert np.all(np.abs(counts.mean(axis=0) - n * WEIGHTS) <= 4 * np.sqrt(var_th / T) + 1e-9)
+    var_emp = counts.var(axis=0, ddof=1)
+    m4 = np.mean((counts - counts.mean(axis=0)) ** 4, axis=0)
+    var_se = np.sqrt(np.maximum(m4 - var_emp ** 2, 0) / T) + 1e-3
+    assert np.all(np.abs(var_emp - var_th) <= 4 * var_se), (var_emp, var_th)
+
+
+def test_residual_many_blocks_unbiased():
+    """N = 3 blocks + a tail: every particle's mean offspring count is N w_i (z-scores of 400 runs)."""
+    rng = np.random.default_rng(13)
+    n = 3 * R.BLOCK + 1234
+    w = rng.random(n) ** 2
+    w /= w.sum()
+    T = 400
+    mean = np.mean([R.offspring_counts(loc.residual_resample(w, rng), n) for _ in range(T)], axis=0)
+    var_th = R.offspring_variance_theory(w, "residual")
+    z = (mean - n * w) / np.sqrt(var_th / T + 1e-300)
+    assert abs(np.mean(z ** 2) - 1) < 0.05                       # chi-square per degree of freedom
+    common = var_th > 0.1                                        # z is near-normal where draws are common
+    assert np.all(np.abs(z[common]) < 5.5)
+    # stage one: each block's share of the left-over draws
+    blocks = np.arange(n) // R.BLOCK
+    share = np.bincount(blocks, mean - np.floor(n * w))
+    left = n - np.floor(n * w).sum()
+    q = np.bincount(blocks, n * w - np.floor(n * w)) / left
+    assert np.all(np.abs(share - left * q) <= 4 * np.sqrt(left * q * (1 - q) / T))
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("w", [[1e-320, 3e-320], [1e308, 1e308, 1e307], [0.0, 5e-324]])
+def test_extreme_but_valid_weights(name, w):
+    """Subnormal weights and weights whose sum overflows are rescaled, not turned into NaN."""
+    w = np.array(w)
+    idx = getattr(loc, name)(w, np.random.default_rng(0))
+    assert idx.shape == (len(w),) and idx.min() >= 0 and idx.max() < len(w)
+    assert np.all(w[idx] > 0)
+
+
+@pytest.mark.parametrize("block", [1, 3, 7, 8192])
+def test_blocked_resamplers_equal_the_searching_forms(monkeypatch, block):
+    """Block by block or in one piece, the counting resamplers choose the parents that searching
+    every point in the cumulative sums chooses, with the same random numbers."""
+    monkeypatch.setattr(R, "BLOCK", block)
+    rng = np.random.default_rng(14)
+    for _ in range(150):
+        n = int(rng.integers(1, 80))
+        w = rng.random(n) ** 3 + (rng.random(n) < 0.1) * 3
+        seed = int(rng.integers(1 << 30))
+        u = np.random.default_rng(seed).random(n)
+        assert np.array_equal(loc.stratified_resample(w, np.random.default_rng(seed)), R.stratified_indices(w, u))
+        assert np.array_equal(loc.systematic_resample(w, np.random.default_rng(seed)), R.systematic_indices(w, u[0]))
+        assert np.array_equal(loc.rsr_resample(w, np.random.default_rng(seed)), R.systematic_indices(w, u[0]))
+        assert np.array_equal(R.stratified_counts_fast(w, u), R.offspring_counts(R.stratified_indices(w, u), n))
+        counts = rng.integers(0, 3, n)
+        assert np.array_equal(R.counts_to_indices(counts), np.repeat(np.arange(n), counts))

@@ -14,11 +14,12 @@ by every point u with C_{i−1} ≤ u < C_i; the schemes differ only in how the 
   it was designed for hardware (the paper's FPGA). Its counts equal systematic resampling's with
   the same u, which :func:`rsr_counts` (the loop) and the tests show.
 
-All are vectorised. Stratified and systematic count the points that fall in each interval
-[C_{i−1}, C_{i}) in closed form, O(N), instead of searching each point
-(``*_counts_fast``; the searching forms ``*_indices`` are kept as references and give the same
-counts), then ``np.repeat`` turns counts into (sorted) indices. Weights are validated by
-:func:`check_weights`.
+All are vectorised. Stratified, systematic and RSR count the points that fall in each interval
+[C_{i−1}, C_{i}) in closed form, O(N), instead of searching each point (``*_counts_fast``; the
+searching forms ``*_indices`` are kept as references and give the same counts); residual
+resampling inverts its left-over draws with a guide table (:func:`guide_table_inversion`), O(N).
+``np.repeat`` turns counts into (sorted) indices. Everything runs in blocks of :data:`BLOCK`
+particles, so that temporaries stay in cache. Weights are validated by :func:`check_weights`.
 """
 
 from __future__ import annotations
@@ -30,11 +31,8 @@ from course_pkg.validation import as_float, as_float_array
 METHODS = ("multinomial", "stratified", "systematic", "residual", "rsr")
 
 
-def check_weights(weights) -> np.ndarray:
-    """``weights`` as a normalised float array (N,), or ``ValueError`` naming ``weights``.
-
-    Rejected: not 1-D, empty, NaN or infinite entries, negative entries, all zero.
-    """
+def _valid_weights(weights) -> tuple[np.ndarray, float]:
+    """``weights`` as a float array (N,) and its (positive, finite) sum, or ``ValueError``."""
     try:
         w = np.asarray(weights, dtype=float)
     except (TypeError, ValueError):
@@ -43,13 +41,30 @@ def check_weights(weights) -> np.ndarray:
         raise ValueError(f"weights must be a 1-D array, got shape {w.shape}")
     if w.size == 0:
         raise ValueError("weights must not be empty")
+    with np.errstate(over="ignore"):
+        total = float(w.sum())
+    # A finite sum means every entry is finite (NaN and ±inf propagate); then only the sign is left.
+    if _SAFE_TOTAL[0] < total < _SAFE_TOTAL[1] and w.min() >= 0:
+        return w, total
     if not np.all(np.isfinite(w)):
         raise ValueError("weights must be finite (no NaN or inf)")
     if np.any(w < 0):
         raise ValueError(f"weights must be non-negative, got a minimum of {w.min():.6g}")
-    total = w.sum()
     if not total > 0:
         raise ValueError("weights must not all be zero")
+    w = w / w.max()                               # a sum that overflows, or so small that N / sum does
+    return w, float(w.sum())
+
+
+_SAFE_TOTAL = (1e-290, 1e290)
+
+
+def check_weights(weights) -> np.ndarray:
+    """``weights`` as a normalised float array (N,), or ``ValueError`` naming ``weights``.
+
+    Rejected: not 1-D, empty, NaN or infinite entries, negative entries, all zero.
+    """
+    w, total = _valid_weights(weights)
     return w / total
 
 
@@ -71,10 +86,34 @@ def _select(w, points) -> np.ndarray:
     return np.minimum(idx, len(w) - 1).astype(np.intp)
 
 
+BLOCK = 8192
+"""Particles per block. The resamplers go through the weights a block at a time: each temporary
+is one block long (64 KB), stays in cache and is reused from the heap, where whole-length
+temporaries are fresh memory, paid in page faults, on every call (about half the time at N = 10⁵
+on the course machines)."""
+
+
+def _blocks(n: int):
+    return range(0, n, BLOCK)
+
+
+def _indices_from_blocks(n: int, blocks) -> np.ndarray:
+    """Sorted parent indices (N,) from ``(start, counts)`` pairs covering 0..N−1 in order."""
+    out = np.empty(n, dtype=np.intp)
+    pos = 0
+    for start, counts in blocks:
+        part = np.repeat(np.arange(start, start + len(counts), dtype=np.intp), counts)
+        out[pos:pos + len(part)] = part
+        pos += len(part)
+    if pos != n:                                  # an internal invariant: the counts sum to N
+        raise RuntimeError(f"offspring counts sum to {pos}, not {n}")
+    return out
+
+
 def counts_to_indices(counts) -> np.ndarray:
     """Parent indices (sorted) with ``counts[i]`` copies of i."""
     c = np.asarray(counts)
-    return np.repeat(np.arange(len(c), dtype=np.intp), c)
+    return _indices_from_blocks(int(c.sum()), ((s, c[s:s + BLOCK]) for s in _blocks(len(c))))
 
 
 def multinomial_resample(weights, rng: np.random.Generator) -> np.ndarray:
@@ -88,12 +127,32 @@ def multinomial_resample(weights, rng: np.random.Generator) -> np.ndarray:
     return counts_to_indices(_check_rng(rng).multinomial(len(w), w))
 
 
-def _scaled_cumsum(w) -> np.ndarray:
-    """N·C_i (i = 1..N), the last pinned to exactly N."""
-    x = np.cumsum(w)
-    x *= len(w)
-    x[-1] = len(w)
-    return x
+def _counts_below(w: np.ndarray, scale: float, edges):
+    """``(start, counts)`` per block for a scheme that counts its points in closed form.
+
+    ``edges(x)`` is the number E(x) of the scheme's N points below x, in units where the points
+    are spaced about 1 apart (x = N C_i = ``scale`` × the cumulative sums of ``w``, the last pinned
+    to N); then n_i = E(N C_i) − E(N C_{i−1}). ``edges`` may overwrite x.
+    """
+    n = len(w)
+    carry, below = 0.0, 0
+    for start in _blocks(n):
+        x = np.cumsum(w[start:start + BLOCK])
+        x *= scale
+        x += carry
+        carry = x[-1]
+        if start + BLOCK >= n:
+            x[-1] = n
+        e = edges(x)
+        counts = np.empty_like(e)
+        counts[0] = e[0] - below
+        np.subtract(e[1:], e[:-1], out=counts[1:])
+        below = e[-1]
+        yield start, counts
+
+
+def _concat_counts(blocks) -> np.ndarray:
+    return np.concatenate([counts for _, counts in blocks])
 
 
 def stratified_indices(weights, u) -> np.ndarray:
@@ -106,20 +165,14 @@ def stratified_indices(weights, u) -> np.ndarray:
     return _select(w, (np.arange(n) + u) / n)
 
 
-def _diff0(a: np.ndarray) -> np.ndarray:
-    """np.diff(a, prepend=0) with one allocation."""
-    out = np.empty_like(a)
-    out[0] = a[0]
-    np.subtract(a[1:], a[:-1], out=out[1:])
-    return out
-
-
-def _stratified_counts(w: np.ndarray, uu: np.ndarray) -> np.ndarray:
-    x = _scaled_cumsum(w)
-    k0 = x.astype(np.int64)                       # ⌊N C_i⌋ (x ≥ 0)
-    x -= k0                                       # the fraction of the stratum holding C_i below it
-    k0 += uu[k0] < x
-    return _diff0(k0)
+def _stratified_edges(uu: np.ndarray):
+    """E(x) = ⌊x⌋ + [u_⌊x⌋ < x − ⌊x⌋] for stratified points k + u_k (``uu`` has u_N = 1 appended)."""
+    def edges(x):
+        k0 = x.astype(np.int64)                   # ⌊N C_i⌋ (x ≥ 0)
+        x -= k0                                   # the fraction of the stratum holding C_i below it
+        k0 += uu[k0] < x
+        return k0
+    return edges
 
 
 def stratified_counts_fast(weights, u) -> np.ndarray:
@@ -129,23 +182,23 @@ def stratified_counts_fast(weights, u) -> np.ndarray:
     the stratum that contains c has its point below it: u_{⌊Nc⌋} < Nc − ⌊Nc⌋. So
     n_i = count(C_i) − count(C_{i−1}).
     """
-    w = check_weights(weights)
+    w, total = _valid_weights(weights)
     n = len(w)
     uu = np.empty(n + 1)
     uu[:n] = as_float_array("u", u, (n,))
     uu[n] = 1.0                                   # C_N = 1: no partial stratum above it
-    return _stratified_counts(w, uu)
+    return _concat_counts(_counts_below(w, n / total, _stratified_edges(uu)))
 
 
 def stratified_resample(weights, rng: np.random.Generator) -> np.ndarray:
     """Stratified resampling: point k uniform in [k/N, (k+1)/N) (counted, O(N): see
     :func:`stratified_counts_fast`; indices sorted)."""
-    w = check_weights(weights)
+    w, total = _valid_weights(weights)
     n = len(w)
     uu = np.empty(n + 1)
     _check_rng(rng).random(out=uu[:n])
     uu[n] = 1.0
-    return counts_to_indices(_stratified_counts(w, uu))
+    return _indices_from_blocks(n, _counts_below(w, n / total, _stratified_edges(uu)))
 
 
 def systematic_indices(weights, u) -> np.ndarray:
@@ -158,22 +211,31 @@ def systematic_indices(weights, u) -> np.ndarray:
     return _select(w, (np.arange(n) + u) / n)
 
 
+def _systematic_edges(u: float, n: int):
+    """E(x) = ⌈x − u⌉ clipped to [0, N]: the grid points k + u below x."""
+    def edges(x):
+        x -= u
+        np.ceil(x, out=x)
+        np.clip(x, 0, n, out=x)
+        return x.astype(np.int64)
+    return edges
+
+
 def systematic_counts_fast(weights, u) -> np.ndarray:
     """The counts of :func:`systematic_indices` without a search, O(N): the number of grid points
     (k + u)/N below c is ⌈Nc − u⌉, so n_i = ⌈N C_i − u⌉ − ⌈N C_{i−1} − u⌉."""
-    w = check_weights(weights)
-    x = _scaled_cumsum(w)
-    x -= u
-    np.ceil(x, out=x)
-    np.clip(x, 0, len(w), out=x)
-    return _diff0(x.astype(np.int64))
+    w, total = _valid_weights(weights)
+    n = len(w)
+    return _concat_counts(_counts_below(w, n / total, _systematic_edges(u, n)))
 
 
 def systematic_resample(weights, rng: np.random.Generator) -> np.ndarray:
     """Systematic resampling: one uniform u, points (k + u)/N (counted, O(N): see
     :func:`systematic_counts_fast`; indices sorted)."""
-    w = check_weights(weights)
-    return counts_to_indices(systematic_counts_fast(w, _check_rng(rng).random()))
+    w, total = _valid_weights(weights)
+    n = len(w)
+    u = _check_rng(rng).random()
+    return _indices_from_blocks(n, _counts_below(w, n / total, _systematic_edges(u, n)))
 
 
 def systematic_counts(weights, u) -> np.ndarray:
@@ -201,35 +263,92 @@ def residual_counts(weights, u) -> np.ndarray:
     return base
 
 
-def _sorted_uniforms(rng: np.random.Generator, m: int) -> np.ndarray:
-    """m sorted iid uniforms on [0, 1) in O(m): normalised partial sums of m + 1 exponentials
-    are distributed as the order statistics of m uniforms."""
-    e = rng.standard_exponential(m + 1)
-    np.cumsum(e, out=e)
-    e /= e[-1]
-    return e[:-1]
+def guide_table_inversion(c, v) -> np.ndarray:
+    """Index i with c_{i−1} ≤ v < c_i (c_{−1} = 0) for each point ``v`` in [0, c_{N−1}).
+
+    Inversion of a discrete distribution with a guide table (Chen and Asau 1974; Devroye 1986,
+    §III.2.4): split [0, c_{N−1}) into N equal buckets and store, for bucket m, the first index
+    g_m whose c_i reaches into it. A point in bucket m starts at g_m and steps up while c_i ≤ v:
+    about one step on average, whatever the weights. O(N + M) for M points, against
+    O(M log N) for a binary search per point (``np.searchsorted``), and no sorting.
+
+    ``c`` (N,) non-decreasing cumulative sums with c_{N−1} > 0; ``v`` (M,). Returns (M,) intp.
+    """
+    c = np.array(c, dtype=float)                  # a copy: it is rescaled in place
+    v = np.asarray(v, dtype=float)
+    if c.ndim != 1 or c.size == 0 or not c[-1] > 0 or np.any(np.diff(c) < 0):
+        raise ValueError("c must be a non-empty, non-decreasing 1-D array ending above 0")
+    if v.ndim != 1 or np.any((v < 0) | (v >= c[-1])):
+        raise ValueError("v must be a 1-D array of points in [0, c[-1])")
+    n = len(c)
+    scaled = np.minimum(v * (n / c[-1]), np.nextafter(n, 0))   # v < c_{N−1} must stay below N
+    return _guide_table_inversion(c, scaled)
+
+
+def _guide_table_inversion(c: np.ndarray, v: np.ndarray, max_steps: int = 6) -> np.ndarray:
+    """:func:`guide_table_inversion` on scratch arrays: ``c`` is rescaled in place to end at
+    N = len(c), so that bucket m is [m, m + 1); ``v`` is already in those units (0 ≤ v < N)."""
+    n = len(c)
+    c *= n / c[-1]
+    c[-1] = n
+    # g_m = #{i : c_i < m} = #{i : ⌊c_i⌋ + 1 ≤ m}: a histogram of ⌊c_i⌋ + 1, accumulated
+    lift = c.astype(np.intp)
+    lift += 1
+    guide = np.bincount(lift, minlength=n + 2)
+    np.cumsum(guide, out=guide)
+    idx = guide[v.astype(np.intp)]
+    todo = np.flatnonzero(c[idx] <= v)
+    for _ in range(max_steps):
+        if todo.size == 0:
+            return idx
+        idx[todo] += 1
+        todo = todo[c[idx[todo]] <= v[todo]]
+    if todo.size:                                 # a crowded bucket: finish by binary search
+        idx[todo] = np.searchsorted(c, v[todo], side="right")
+    return idx
+
+
+def _residual_counts_in_blocks(w: np.ndarray, scale: float, rng: np.random.Generator):
+    """``(start, counts)`` per block of residual resampling, N w_i = ``scale`` · w_i."""
+    n = len(w)
+    starts = _blocks(n)
+    floors = np.empty(len(starts), dtype=np.int64)
+    resid = np.empty(len(starts))
+    for b, s in enumerate(starts):
+        nw = w[s:s + BLOCK] * scale
+        base = nw.astype(np.intp)
+        floors[b] = base.sum()
+        nw -= base
+        resid[b] = nw.sum()
+    left = n - int(floors.sum())
+    draws = np.zeros(len(starts), dtype=np.int64)
+    if left > 0:
+        # the numbers of multinomial draws that land in disjoint groups of categories are multinomial
+        draws = rng.multinomial(left, resid / resid.sum())
+    for s, k in zip(starts, draws):
+        nw = w[s:s + BLOCK] * scale
+        base = nw.astype(np.intp)
+        if k:
+            nw -= base                            # the block's residuals, then their cumulative sums
+            np.cumsum(nw, out=nw)
+            v = rng.random(k)
+            v *= len(nw)                          # in the units of the guide table's buckets
+            base += np.bincount(_guide_table_inversion(nw, v), minlength=len(base))
+        yield s, base
 
 
 def residual_resample(weights, rng: np.random.Generator) -> np.ndarray:
     """Residual resampling: ⌊N w_i⌋ copies, the rest multinomial on the residuals N w_i − ⌊N w_i⌋.
 
-    The R left-over draws are R sorted uniforms (:func:`_sorted_uniforms`) searched in the
-    residuals' cumulative sums: a search with sorted keys is cache-friendly.
+    The R = N − Σ⌊N w_i⌋ left-over draws are made in two exact stages: first split among the
+    blocks of :data:`BLOCK` particles, Multinomial(R, block residual sums / R); then each block's
+    draws are uniforms inverted through that block's residual cumulative sums with a guide table
+    (:func:`guide_table_inversion`). Expected O(N), no search per draw. Indices sorted.
     """
-    w = check_weights(weights)
+    w, total = _valid_weights(weights)
     rng = _check_rng(rng)
     n = len(w)
-    nw = w * n
-    base = nw.astype(np.int64)
-    nw -= base                                    # the residuals, in place
-    left = n - int(base.sum())
-    if left > 0:
-        np.cumsum(nw, out=nw)
-        nw /= nw[-1]
-        nw[-1] = 1.0
-        idx = np.searchsorted(nw, _sorted_uniforms(rng, left), side="right")
-        base += np.bincount(np.minimum(idx, n - 1), minlength=n)
-    return counts_to_indices(base)
+    return _indices_from_blocks(n, _residual_counts_in_blocks(w, n / total, rng))
 
 
 def rsr_counts(weights, u) -> np.ndarray:
@@ -269,9 +388,13 @@ def rsr_counts_vectorised(weights, u) -> np.ndarray:
 
 
 def rsr_resample(weights, rng: np.random.Generator) -> np.ndarray:
-    """Residual-systematic resampling (Bolić et al. 2004), vectorised: see :func:`rsr_counts_vectorised`."""
-    w = check_weights(weights)
-    return counts_to_indices(rsr_counts_vectorised(w, _check_rng(rng).random()))
+    """Residual-systematic resampling (Bolić et al. 2004), vectorised: its counts are
+    ⌈N C_i − u⌉ − ⌈N C_{i−1} − u⌉ (:func:`rsr_counts_vectorised`), counted block by block as for
+    :func:`systematic_resample`, which they equal."""
+    w, total = _valid_weights(weights)
+    n = len(w)
+    u = _check_rng(rng).random()
+    return _indices_from_blocks(n, _counts_below(w, n / total, _systematic_edges(u, n)))
 
 
 RESAMPLERS = {"multinomial": multinomial_resample, "stratified": stratified_resample,
