@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from course_pkg.localization.world import ROBOT_GROUP, load_params
+from course_pkg.localization.world import load_params
+from course_pkg.planar import cast_rays
 from course_pkg.validation import as_float_array, non_negative, positive, positive_int
 
 
@@ -68,16 +69,7 @@ class LaserScanner:
         noise-free), clipped to [min_range, max_range).
         """
         x, y, th = as_float_array("pose", pose, (3,))
-        filt = pymunk.ShapeFilter(group=ROBOT_GROUP)
-        a = self.angles + th
-        ends = np.column_stack([x + self.max_range * np.cos(a), y + self.max_range * np.sin(a)])
-        start = (x, y)
-        out = np.full(self.beams, self.max_range)
-        query = space.segment_query_first
-        for i, end in enumerate(ends.tolist()):
-            hit = query(start, end, 0.0, filt)
-            if hit is not None:
-                out[i] = hit.alpha * self.max_range
+        out = cast_rays(space, (x, y), self.angles + th, self.max_range)
         hit = out < self.max_range
         if rng is not None and self.range_noise_std > 0:
             out[hit] += self.range_noise_std * rng.standard_normal(int(hit.sum()))

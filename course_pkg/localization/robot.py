@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 
-from course_pkg.localization.world import ROBOT_GROUP, load_params
+from course_pkg.localization.world import load_params
+from course_pkg.planar import add_driven_body, wrap_angle  # noqa: F401  (wrap_angle: re-exported)
 from course_pkg.validation import as_float_array, non_negative, positive, positive_int
 
 
@@ -121,11 +122,6 @@ def compose(pose, delta) -> np.ndarray:
     return out
 
 
-def wrap_angle(a):
-    """Angle(s) wrapped to (-π, π]."""
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2 * np.pi)
-
-
 class Odometry:
     """Dead reckoning from encoder pulses: eq. (1), then J⁻¹, then ``pose ⊕ twist·ΔT``."""
 
@@ -172,19 +168,9 @@ class TriOmniRobot:
         self.body.position = (float(pose[0]), float(pose[1]))
         self.body.angle = float(pose[2])
         self.shape = pymunk.Circle(self.body, p.body_radius)
-        self.shape.filter = pymunk.ShapeFilter(group=ROBOT_GROUP)
         self.shape.friction = 0.3
-        # The wheels act through a kinematic "control body" (pymunk's usual top-down-drive recipe):
-        # a pivot and a gear joint with finite force make the body follow the wheel twist, while
-        # walls can still stop it (setting the body's velocity directly would push it through).
-        self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        self.control.position = self.body.position
-        self.control.angle = self.body.angle
-        pivot = pymunk.PivotJoint(self.control, self.body, (0, 0), (0, 0))
-        pivot.max_bias, pivot.max_force = 0.0, 50.0 * p.mass
-        gear = pymunk.GearJoint(self.control, self.body, 0.0, 1.0)
-        gear.max_bias, gear.max_force = 0.0, 50.0 * p.mass * p.body_radius
-        self.space.add(self.body, self.shape, self.control, pivot, gear)
+        self.control = add_driven_body(self.space, self.body, self.shape, 50.0 * p.mass,
+                                       50.0 * p.mass * p.body_radius)
         self.radius_factor = 1.0 + p.wheel_radius_error_std * self.rng.standard_normal(3)
         self._Jinv = np.linalg.inv(p.J)
         self._pulse_remainder = np.zeros(3)

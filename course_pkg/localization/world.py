@@ -15,10 +15,8 @@ import numpy as np
 import pymunk
 
 from course_pkg.paths import model_path
+from course_pkg.planar import ROBOT_GROUP, static_space  # noqa: F401  (ROBOT_GROUP: re-exported)
 from course_pkg.validation import as_float_array
-
-#: Collision group of the robot: shapes (and ray casts) in this group ignore each other.
-ROBOT_GROUP = 1
 
 
 @dataclass(frozen=True)
@@ -53,13 +51,7 @@ class World:
 
     def build_space(self) -> pymunk.Space:
         """A pymunk ``Space`` (no gravity: the floor is the plane) with every segment as static geometry."""
-        space = pymunk.Space()
-        space.gravity = (0.0, 0.0)
-        for a, b in self.all_segments:
-            seg = pymunk.Segment(space.static_body, tuple(a), tuple(b), 0.0)
-            seg.friction, seg.elasticity = 0.5, 0.0
-            space.add(seg)
-        return space
+        return static_space(self.all_segments)
 
 
 def segments_to_polar(segments) -> np.ndarray:
