@@ -21,14 +21,17 @@ def wrap_angle(a):
     return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2 * np.pi)
 
 
-def static_space(segments, friction: float = 0.5) -> pymunk.Space:
+def static_space(segments, friction: float = 0.5, radius: float = 0.0) -> pymunk.Space:
     """A pymunk ``Space`` with no gravity (the floor is the plane) and every segment (S, 2, 2) of
-    ``segments`` (m) as static geometry."""
+    ``segments`` (m) as static geometry, ``radius`` (m) thick on each side (a thin wall can be
+    pushed through by a strong enough drive)."""
     seg = as_float_array("segments", segments, (None, 2, 2))
+    if not radius >= 0:
+        raise ValueError(f"radius must be non-negative, got {radius}")
     space = pymunk.Space()
     space.gravity = (0.0, 0.0)
     for a, b in seg:
-        shape = pymunk.Segment(space.static_body, tuple(a), tuple(b), 0.0)
+        shape = pymunk.Segment(space.static_body, tuple(a), tuple(b), float(radius))
         shape.friction, shape.elasticity = friction, 0.0
         space.add(shape)
     return space

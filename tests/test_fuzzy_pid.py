@@ -1,0 +1,46 @@
+"""Paper 3, section III.B: the discrete PID of eq. (6) and its transfer function."""
+
+import numpy as np
+import pytest
+
+from course_pkg.fuzzy.pid import PAPER_GAINS, PID, pid_transfer_function
+
+
+def test_hand_computed_sequence():
+    pid = PID(kp=2.0, ki=10.0, kd=0.5, period=0.1, limit=100.0)
+    e = [0.1, 0.2, -0.1]
+    integral = np.cumsum(e) * 0.1
+    de = np.array([0.0, 1.0, -3.0])
+    expect = -(2.0 * np.array(e) + 10.0 * integral + 0.5 * de)
+    assert np.allclose([pid(x) for x in e], expect)
+    pid.reset()
+    assert pid(0.1) == pytest.approx(expect[0])
+
+
+def test_saturation_and_anti_windup():
+    plain = PID(kp=5.0, ki=250.0, kd=0.0, period=0.1, limit=12.0)
+    guarded = PID(kp=5.0, ki=250.0, kd=0.0, period=0.1, limit=12.0, anti_windup=True)
+    errs = [-1.0] * 20 + [0.05] * 5
+    a = [plain(x) for x in errs]
+    b = [guarded(x) for x in errs]
+    assert max(map(abs, a)) == 12.0 and max(map(abs, b)) == 12.0
+    # after the long push, the wound-up integral keeps the plain PID at full drive past the target
+    assert a[20] == 12.0 and b[20] < 0
+    assert abs(plain.integral) > 10 * abs(guarded.integral)
+
+
+def test_transfer_function():
+    g = pid_transfer_function(**PAPER_GAINS)
+    num, den = np.ravel(g.num[0][0]), np.ravel(g.den[0][0])
+    assert np.allclose(num, [5.0, 5.0, 250.0]) and np.allclose(den, [1.0, 0.0])
+    assert abs(g(1j * 10.0)) == pytest.approx(abs(5 + 5 * 10j + 250 / (10j)))
+
+
+@pytest.mark.parametrize("kwargs,name", [(dict(kp=-1.0), "kp"), (dict(period=0.0), "period"), (dict(limit=-1), "limit")])
+def test_bad_parameters(kwargs, name):
+    base = dict(kp=1.0, ki=1.0, kd=1.0)
+    base.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        PID(**base)
+    with pytest.raises(ValueError, match="e"):
+        PID(1.0, 1.0, 1.0)(np.nan)
