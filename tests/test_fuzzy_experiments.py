@@ -80,7 +80,7 @@ def test_seed_params():
 
 def test_reproduce_rows_and_verdicts():
     gains = {"target": {"kp": 40.0, "ki": 0.0, "kd": 80.0}, "line": {"kp": 40.0, "ki": 32.0, "kd": 20.0}}
-    rows = {r.id: r for r in reproduce(seeds=1, gains=gains)}
+    rows = {r.id: r for r in reproduce(quick=True, seeds=1, gains=gains)}
     for t in TABLES:
         for k in ("fuzzy", "pid", "pid_tuned"):
             assert f"{t}.{k}.tracking_error_cm" in rows
@@ -89,3 +89,6 @@ def test_reproduce_rows_and_verdicts():
         assert rows[f"{t}.fuzzy.tracking_error_cm"].paper is not None
     assert rows["table4.pid.tracking_error_cm"].paper == pytest.approx(6.1984)
     assert {f"montecarlo.{t}.{k}.p95_cm" for t in TABLES for k in ("fuzzy", "pid_tuned")} <= set(rows)
+    for rid in ("anticollision.reached_goal_fraction", "anticollision.min_clearance",
+                "anticollision.goal_seeking_collides"):
+        assert rows[rid].ok, rows[rid]

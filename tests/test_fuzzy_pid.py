@@ -44,3 +44,13 @@ def test_bad_parameters(kwargs, name):
         PID(**base)
     with pytest.raises(ValueError, match="e"):
         PID(1.0, 1.0, 1.0)(np.nan)
+
+
+def test_anti_windup_lets_the_integral_unwind():
+    """Held only while the error drives it further into saturation: an opposite error unwinds it."""
+    pid = PID(kp=0.0, ki=100.0, kd=0.0, period=0.1, limit=1.0, anti_windup=True)
+    pid.integral = 0.5                       # u = −50: saturated low
+    pid(0.2)                                 # pushes further low: held
+    assert pid.integral == 0.5
+    pid(-0.2)                                # pulls back: integrates although still saturated
+    assert pid.integral == pytest.approx(0.48)

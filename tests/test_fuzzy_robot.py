@@ -125,3 +125,12 @@ def test_infrared_curve_round_trip_and_edges():
 def test_params_validate(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         RobotParams.from_model(**bad)
+
+
+def test_nan_inputs_name_the_argument():
+    with pytest.raises(ValueError, match="pose"):
+        kinematics_step([0.0, np.nan, 0.0], 0.1, 0.1, 0.1, 0.36)
+    with pytest.raises(ValueError, match="v_left"):
+        kinematics_step([0.0, 0.0, 0.0], 0.1, np.inf, 0.1, 0.36)
+    with pytest.raises(ValueError, match="pose"):
+        kinematics_step("abc", 0.1, 0.1, 0.1, 0.36)

@@ -90,3 +90,8 @@ def test_nan_input_raises():
     with pytest.raises(ValueError, match="e and de"):
         SugenoController()(np.nan, 0.0)
     assert TERMS == ("NB", "NS", "ZE", "PS", "PB")
+
+
+def test_memberships_reject_nan_x():
+    with pytest.raises(ValueError, match="x"):
+        triangle_memberships(np.nan, [-1.0, 0.0, 1.0])

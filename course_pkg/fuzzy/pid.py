@@ -52,7 +52,10 @@ class PID:
         self.previous = e
         trial = self.integral + e * self.period
         u = -(self.kp * e + self.ki * trial + self.kd * de)
-        if not (self.anti_windup and abs(u) > self.limit):   # saturated: the integral stops growing
+        # anti-windup: while saturated, hold the integral if this error would drive it further
+        # into saturation (u gains −K_I e T from it); let it unwind otherwise
+        winding = abs(u) > self.limit and np.sign(-e) == np.sign(u)
+        if not (self.anti_windup and winding):
             self.integral = trial
         return float(np.clip(u, -self.limit, self.limit))
 

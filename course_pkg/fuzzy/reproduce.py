@@ -13,6 +13,12 @@ For TABLE in table3 (the straight line) and table4, table5, table6 (target cases
 * ``montecarlo.TABLE.fuzzy.p95_cm`` and ``montecarlo.TABLE.pid_tuned.p95_cm`` — 95th percentile of
   the tracking error over 20 seeds (quick: 3), each seed with its own sensor noise and its own
   left/right motor mismatch drawn from U(−5 %, 5 %); criterion ≤ 3 cm.
+* ``anticollision.reached_goal_fraction`` — the share of seeds (10; quick: 3) in which the robot
+  goes round the L of section IV.C to the goal without touching it; criterion = 1 (the paper's
+  photos: "doesn't hit the wall").
+* ``anticollision.min_clearance`` (m) — the least body-to-wall distance over those runs; > 0.05 m.
+* ``anticollision.goal_seeking_collides`` — the share of seeds in which the same robot, steered
+  to the goal with the IR rules removed, hits the L; criterion = 1 (the obstacle is in the way).
 
 Seed 0 is the nominal robot (``models/fuzzy_robot.json``), used for the table rows.
 """
@@ -21,12 +27,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from course_pkg.fuzzy.anticollision import AvoidanceController, goal_seeking_rules, run_anticollision
 from course_pkg.fuzzy.experiments import LINE, TARGET_CASES, make_law, run_line, run_target, tune_pid
 from course_pkg.fuzzy.robot import RobotParams
 from course_pkg.report import ReproRow
 
 FULL_SEEDS = 20
 QUICK_SEEDS = 3
+AVOID_SEEDS = 10
 #: The Monte Carlo's bar (cm): about twice the paper's worst fuzzy error (1.70 cm, Table VI).
 MC_BOUND_CM = 3.0
 #: Range of the drawn left/right motor mismatch in the Monte Carlo.
@@ -105,4 +113,23 @@ def reproduce(quick: bool = False, *, seeds: int | None = None, gains: dict | No
             rows.append(ReproRow(f"montecarlo.{table}.{kind}.p95_cm",
                                  f"95th percentile of the tracking error over {n} seeds (noise, motor mismatch), {kind}",
                                  "cm", None, p95, f"<= {MC_BOUND_CM} cm", bool(p95 <= MC_BOUND_CM and not collided)))
-    return rows
+    return rows + anticollision_rows(QUICK_SEEDS if quick else AVOID_SEEDS)
+
+
+def anticollision_rows(n: int) -> list[ReproRow]:
+    """The three ``anticollision.*`` rows over seeds 0..n−1 (module docstring)."""
+    runs = [run_anticollision(s) for s in range(n)]
+    naive = AvoidanceController(rules=goal_seeking_rules())
+    blocked = [run_anticollision(s, controller=naive).collided for s in range(n)]
+    ok = float(np.mean([r.reached_goal and not r.collided for r in runs]))
+    clear = float(min(r.min_clearance for r in runs))
+    hit = float(np.mean(blocked))
+    return [
+        ReproRow("anticollision.reached_goal_fraction", f"share of {n} seeds reaching the goal round the L untouched",
+                 "1", None, ok, "= 1", ok == 1.0),
+        ReproRow("anticollision.min_clearance", f"least body-to-wall distance over {n} runs", "m", None, clear,
+                 "> 0.05 m", clear > 0.05),
+        ReproRow("anticollision.goal_seeking_collides",
+                 f"share of {n} seeds hitting the L when steered to the goal without the IR rules", "1", None, hit,
+                 "= 1", hit == 1.0),
+    ]

@@ -37,13 +37,15 @@ def load_params(name: str = "fuzzy_robot.json") -> dict:
 def kinematics_step(pose, v_right, v_left, dt: float, wheel_base: float) -> np.ndarray:
     """One step of eqs. (1)-(5): pose [x, y, θ] (m, rad) (3,) or (M, 3) after ``dt`` (s) at rim
     speeds ``v_right``, ``v_left`` (m/s, scalars or (M,)); ``wheel_base`` b (m)."""
-    p = np.asarray(pose, dtype=float)
-    if p.shape[-1:] != (3,):
+    p = as_float_array("pose", pose)
+    if p.ndim not in (1, 2) or p.shape[-1:] != (3,):
         raise ValueError(f"pose must have shape (3,) or (M, 3), got {p.shape}")
     dt = positive("dt", dt)
     b = positive("wheel_base", wheel_base)
-    f1 = np.asarray(v_right, dtype=float) + np.asarray(v_left, dtype=float)
-    f2 = np.asarray(v_right, dtype=float) - np.asarray(v_left, dtype=float)
+    vr = as_float_array("v_right", v_right)
+    vl = as_float_array("v_left", v_left)
+    f1 = vr + vl
+    f2 = vr - vl
     out = np.empty(np.broadcast_shapes(p.shape, f1.shape + (3,)))
     out[..., 0] = p[..., 0] + np.cos(p[..., 2]) * dt / 2 * f1
     out[..., 1] = p[..., 1] + np.sin(p[..., 2]) * dt / 2 * f1

@@ -56,7 +56,7 @@ def triangle_memberships(x, centres) -> np.ndarray:
     c = as_float_array("centres", centres, (None,))
     if len(c) < 2 or np.any(np.diff(c) <= 0):
         raise ValueError("centres must be at least 2 strictly increasing values")
-    x = np.clip(np.asarray(x, dtype=float), c[0], c[-1])
+    x = np.clip(as_float_array("x", x), c[0], c[-1])
     k = np.clip(np.searchsorted(c, x, side="right") - 1, 0, len(c) - 2)   # left centre of x's interval
     t = (x - c[k]) / (c[k + 1] - c[k])
     mu = np.zeros(x.shape + (len(c),))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.localization.world import World
+from course_pkg.viz.animation import animation_html
 
 
 def draw_world(ax, world: World, route: bool = True, unmapped: bool = True):
@@ -44,7 +45,6 @@ def to_world(points, pose):
 def particle_animation(result, world: World, every: int = 1, fps: int = 8, size=(8, 4.8)):
     """HTML (JavaScript player) of the particle cloud along ``result`` (a RouteResult with clouds)."""
     import matplotlib.pyplot as plt
-    from matplotlib import animation
 
     clouds, times = result.clouds[::every], result.cloud_times[::every]
     fig, ax = plt.subplots(figsize=size)
@@ -64,7 +64,4 @@ def particle_animation(result, world: World, every: int = 1, fps: int = 8, size=
         title.set_text(f"t = {times[i]:5.1f} s   cloud spread {100 * spread:4.1f} cm")
         return cloud, truth, title
 
-    anim = animation.FuncAnimation(fig, frame, frames=len(clouds), interval=1000 / fps, blit=False)
-    html = anim.to_jshtml(fps=fps, default_mode="once")
-    plt.close(fig)
-    return html
+    return animation_html(fig, frame, len(clouds), fps)
