@@ -32,6 +32,15 @@ parts:
           - file: book/localization/filter
           - file: book/localization/results
           - file: book/localization/exercises
+      - file: book/fuzzy/index
+        sections:
+          - file: book/fuzzy/robot
+          - file: book/fuzzy/controller
+          - file: book/fuzzy/pid
+          - file: book/fuzzy/anticollision
+          - file: book/fuzzy/experiments
+          - file: book/fuzzy/results
+          - file: book/fuzzy/exercises
       - file: book/shaping/index
         sections:
           - file: book/shaping/model

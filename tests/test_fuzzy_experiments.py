@@ -10,10 +10,12 @@ from course_pkg.fuzzy.reproduce import TABLES, reproduce, run_table, seed_params
 class Zero:
     """A law that never corrects (open loop)."""
 
+    kind = "open loop"
+
     def reset(self):
         pass
 
-    def __call__(self, e):
+    def __call__(self, e, de):
         return 0.0
 
 

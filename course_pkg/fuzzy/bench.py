@@ -3,7 +3,7 @@
 * ``sugeno.nN`` (N = 1, 100, 10000): N controller evaluations (e, de) → V, ours vectorised over the
   batch, simpful (the peer, the same 25 rules, triangles and singletons, product AND) one point at
   a time, as its API takes them; the outputs are checked equal first.
-* ``experiment.target.case1``: one 12 s simulated target run (120 control steps, pymunk at 1 kHz
+* ``experiment.target.case1``: one 12 s simulated target run (120 control steps, pymunk at 100 Hz
   inside); ``n`` = control steps. Against the 12 s of real time it covers.
 """
 

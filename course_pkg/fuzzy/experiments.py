@@ -1,18 +1,22 @@
 """Section IV: the experiments — tracking a straight line (Table III) and a target position in front
 of an object (Tables IV-VI), with the fuzzy controller and with the PID.
 
-Both controllers see the same thing, the displacement error e (m, position minus reference) from an
-ultrasonic ranger, and its rate de = (e_k − e_{k−1}) / T; both output a voltage; both run at
-T = 0.1 s (the I90 streams its sensors at 10 Hz).
+Both controllers see the same thing: the displacement error e (m, position minus reference) from an
+ultrasonic ranger, and its rate de, the "velocity error" of Fig. 4, from the wheel encoders (a
+difference of two noisy ranges divided by T would be mostly noise: 3 mm of ranger noise is 4 cm/s
+of rate); both output a voltage; both run at T = 0.1 s (the I90 streams its sensors at 10 Hz).
 
 * **Target** (cases 1-3): an object (a 1 m wide board) stands across the x axis at x_obj; the robot
   starts with its front bumper at x = 0 and must stop with it at x_target = x_obj − d*. The front
   ranger reads d, so e = d* − d, and both wheels get the same voltage. Tracking error: |x_front −
-  x_target| at the end of the run (cm), from the true pose. Both wheels get the controller's
+  x_target| at the end of the run (cm), from the true pose; de = ẋ, the mean of the two wheels'
+  encoder speeds: the distance the controller controls
+  (the sideways drift of the front, a few millimetres to 2 cm, is kept as ``extra["lateral"]``). Both wheels get the controller's
   voltage, balanced by the encoders so that the robot keeps straight (u_R,L = V ± K_s (s_L − s_R),
   s the wheels' travelled distances): the same for both controllers.
 * **Line** (Table III): the path is y = 0 for 2 m; a wall runs parallel to it at y = 0.6 m and the
-  left ranger gives the lateral position, e = y. The wheels get V0 ± ΔV with ΔV from the controller
+  left ranger gives the lateral position, e = y, and the encoders its rate, de = v sin θ̂ (θ̂ the
+  heading integrated from the encoders, eq. 3). The wheels get V0 ± ΔV with ΔV from the controller
   (a second controller of the same kind, scaled to the steering job). Tracking error: the RMS of
   the true y over the run (cm). The motors' 4 % left/right mismatch is the disturbance.
 
@@ -45,6 +49,8 @@ LINE_BASE_VOLTAGE = 6.0
 STRAIGHT_GAIN = 40.0
 #: Half thickness of the object and the wall (m).
 BOARD_RADIUS = 0.01
+#: The motors' supply (V): the voltages applied (and counted in the energy) are clipped to it.
+LIMIT = 12.0
 
 
 def target_fuzzy() -> SugenoController:
@@ -63,24 +69,22 @@ def paper_pid(limit: float = 12.0) -> PID:
 
 
 class FuzzyLaw:
-    """A :class:`SugenoController` fed e and its backward difference (the rate de)."""
+    """A :class:`SugenoController` as a control law ``(e, de) -> V``."""
 
-    def __init__(self, controller: SugenoController, period: float = 0.1):
+    kind = "fuzzy"
+
+    def __init__(self, controller: SugenoController):
         self.controller = controller
-        self.period = positive("period", period)
-        self.reset()
 
     def reset(self):
-        self.previous = None
+        pass
 
-    def __call__(self, e: float) -> float:
-        de = 0.0 if self.previous is None else (e - self.previous) / self.period
-        self.previous = e
+    def __call__(self, e: float, de: float) -> float:
         return float(self.controller(e, de))
 
 
 def make_law(kind: str, job: str, **pid_gains):
-    """A control law ``e -> u`` (V): ``kind`` "fuzzy" or "pid" (the paper's gains unless
+    """A control law ``(e, de) -> u`` (V): ``kind`` "fuzzy" or "pid" (the paper's gains unless
     ``pid_gains`` give others), for ``job`` "target" or "line"."""
     if job not in ("target", "line"):
         raise ValueError(f"job must be 'target' or 'line', got {job!r}")
@@ -129,19 +133,19 @@ def run_target(case: str, law, seed: int = 0, duration: float = 12.0, params: Ro
     t, poses, us, es = [], [], [], []
     for k in range(steps):
         e = d_star - robot.ultrasonic("front")
-        u = law(e)
+        u = law(e, robot.speed)
         s = STRAIGHT_GAIN * (robot.travel[1] - robot.travel[0])
-        ur, ul = u + s, u - s
+        ur, ul = (float(np.clip(x, -LIMIT, LIMIT)) for x in (u + s, u - s))   # what the motors receive
         t.append(k * T)
         poses.append(robot.pose)
         us.append((ur, ul))
         es.append(e)
         robot.step(ur, ul)
     final = robot.front_point
-    err = float(np.hypot(final[0] - c["target"], final[1]))
     u = np.array(us)
-    return Run(getattr(law, "kind", type(law).__name__), "target", np.array(t), np.array(poses), u, np.array(es),
-               err, float(np.sum(u ** 2) * T), robot.collided, {"case": case, "final_front": final})
+    return Run(law.kind, "target", np.array(t), np.array(poses), u, np.array(es), float(abs(final[0] - c["target"])),
+               float(np.sum(u ** 2) * T), robot.collided,
+               {"case": case, "final_front": final, "lateral": float(abs(final[1]))})
 
 
 def run_line(law, seed: int = 0, params: RobotParams | None = None, base_voltage: float = LINE_BASE_VOLTAGE,
@@ -156,43 +160,52 @@ def run_line(law, seed: int = 0, params: RobotParams | None = None, base_voltage
     T = params.control_period
     t, poses, us, es = [], [], [], []
     k = 0
+    heading = 0.0                                   # the start heading is known
     while robot.pose[0] < LINE["length"] and k * T < max_time:
         y_seen = wall_y - params.width / 2 - robot.ultrasonic("left")
-        dv = law(y_seen)
-        u = (base_voltage + dv, base_voltage - dv)
+        dv = law(y_seen, robot.speed * np.sin(heading))
+        u = tuple(float(np.clip(x, -LIMIT, LIMIT)) for x in (base_voltage + dv, base_voltage - dv))
         t.append(k * T)
         poses.append(robot.pose)
         us.append(u)
         es.append(y_seen)
+        travel = robot.travel.copy()
         robot.step(*u)
+        step = robot.travel - travel
+        heading += (step[0] - step[1]) / params.wheel_base          # eq. (3), from the encoders
         k += 1
     pose = np.array(poses)
     u = np.array(us)
-    return Run(type(law).__name__, "line", np.array(t), pose, u, np.array(es),
+    return Run(law.kind, "line", np.array(t), pose, u, np.array(es),
                float(np.sqrt(np.mean(pose[:, 1] ** 2))), float(np.sum(u ** 2) * T), robot.collided)
 
 
 #: The grid the PID is tuned on ("fine-tuned by a try-and-error method"): K_P (V/m), K_I (V/(m s)),
 #: K_D (V s/m), per job. Conditional-integration anti-windup on, which the paper's PID lacks.
 TUNING_GRID = {
-    "target": {"kp": (10.0, 20.0, 40.0, 80.0, 160.0), "ki": (0.0, 2.0, 8.0, 32.0), "kd": (0.0, 10.0, 20.0, 40.0, 80.0, 160.0)},
-    "line": {"kp": (10.0, 20.0, 40.0, 80.0, 160.0), "ki": (0.0, 2.0, 8.0, 32.0), "kd": (0.0, 10.0, 20.0, 40.0, 80.0, 160.0)},
+    "target": {"kp": (10.0, 20.0, 40.0, 80.0, 160.0), "ki": (0.0, 4.0, 16.0, 64.0, 256.0), "kd": (0.0, 10.0, 20.0, 40.0, 80.0, 160.0, 320.0)},
+    "line": {"kp": (10.0, 20.0, 40.0, 80.0, 160.0), "ki": (0.0, 4.0, 16.0, 64.0, 256.0), "kd": (0.0, 10.0, 20.0, 40.0, 80.0, 160.0, 320.0)},
 }
 #: A collision counts as this much tracking error (m) while tuning.
 COLLISION_PENALTY = 1.0
+#: While tuning, each V² s of control energy costs as much as this much tracking error (m): a hand
+#: tuner rejects gains that chatter between the supply rails on the ranger's noise, and so does this.
+ENERGY_WEIGHT = 1e-5
 
 
 def tuned_pid_score(job: str, kp: float, ki: float, kd: float, seed: int = 0) -> float:
-    """What the tuning minimises (m): the mean target error over cases 1-3 (a collision adds
-    :data:`COLLISION_PENALTY`), or the line's RMS lateral error."""
+    """What the tuning minimises (m): the mean target error over cases 1-3, or the line's RMS
+    lateral error, plus :data:`ENERGY_WEIGHT` × the control energy (a collision adds
+    :data:`COLLISION_PENALTY`)."""
     def law():
         return PID(kp, ki, kd, period=0.1, limit=12.0 if job == "target" else 3.0, anti_windup=True)
     if job == "target":
         runs = [run_target(c, law(), seed) for c in TARGET_CASES]
-        return float(np.mean([r.tracking_error + COLLISION_PENALTY * r.collided for r in runs]))
+        return float(np.mean([r.tracking_error + ENERGY_WEIGHT * r.energy + COLLISION_PENALTY * r.collided
+                              for r in runs]))
     if job == "line":
         r = run_line(law(), seed)
-        return r.tracking_error + COLLISION_PENALTY * r.collided
+        return r.tracking_error + ENERGY_WEIGHT * r.energy + COLLISION_PENALTY * r.collided
     raise ValueError(f"job must be 'target' or 'line', got {job!r}")
 
 

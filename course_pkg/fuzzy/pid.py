@@ -4,6 +4,8 @@ Discretised at the control period T (backward differences, rectangle-rule integr
 
     u_k = −(K_P e_k + K_I T Σ_{m≤k} e_m + K_D (e_k − e_{k−1}) / T),
 
+(or K_D times a measured rate, when one is given),
+
 with e the displacement error (position minus reference, as the fuzzy controller uses it, hence
 the minus sign) and u the motor voltage, clipped to ±``limit``. ``anti_windup`` stops integrating
 while the output is saturated in the direction the error pushes (conditional integration); the
@@ -27,6 +29,8 @@ PAPER_GAINS = {"kp": 5.0, "ki": 250.0, "kd": 5.0}
 class PID:
     """Discrete PID on the displacement error; gains in V/m, V/(m s), V s/m; ``period`` T (s)."""
 
+    kind = "pid"
+
     kp: float
     ki: float
     kd: float
@@ -45,10 +49,16 @@ class PID:
         self.integral = 0.0
         self.previous = None
 
-    def __call__(self, e: float) -> float:
-        """Voltage (V) for displacement error ``e`` (m) at this sample."""
+    def __call__(self, e: float, de: float | None = None) -> float:
+        """Voltage (V) for displacement error ``e`` (m) at this sample; ``de`` (m/s) its rate if
+        measured (the chapter's runs take it from the encoders), else the backward difference."""
         e = as_float("e", e)
-        de = 0.0 if self.previous is None else (e - self.previous) / self.period
+        if de is not None:
+            de = as_float("de", de)
+        elif self.previous is None:
+            de = 0.0
+        else:
+            de = (e - self.previous) / self.period
         self.previous = e
         trial = self.integral + e * self.period
         u = -(self.kp * e + self.ki * trial + self.kd * de)

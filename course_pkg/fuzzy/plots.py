@@ -50,7 +50,7 @@ def avoidance_animation(run: AvoidanceRun, obstacle=OBSTACLE, goal=GOAL, every: 
         for ray, a, d in zip(rays, ir.angles, run.ir_distances[k]):
             end = front + d * np.array([np.cos(pose[2] + a), np.sin(pose[2] + a)])
             ray.set_data([front[0], end[0]], [front[1], end[1]])
-            ray.set_color("tab:red" if d < ir.max_range else "0.7")
+            ray.set_color("tab:red" if d < 0.95 * ir.max_range else "0.7")   # noise alone stays near 0.8 m
         title.set_text(f"t = {run.t[k]:4.1f} s   u_R = {run.u[k, 0]:5.2f} V   u_L = {run.u[k, 1]:5.2f} V")
         return [box, path, title, *rays]
 

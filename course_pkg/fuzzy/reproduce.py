@@ -12,7 +12,8 @@ For TABLE in table3 (the straight line) and table4, table5, table6 (target cases
   < 1 ("the PID consumes more control energy").
 * ``montecarlo.TABLE.fuzzy.p95_cm`` and ``montecarlo.TABLE.pid_tuned.p95_cm`` — 95th percentile of
   the tracking error over 20 seeds (quick: 3), each seed with its own sensor noise and its own
-  left/right motor mismatch drawn from U(−5 %, 5 %); criterion ≤ 3 cm.
+  left/right motor mismatch drawn from U(−5 %, 5 %); criterion: within the paper's fuzzy error
+  for that table (as accurate as the paper's controller on the paper's robot).
 * ``anticollision.reached_goal_fraction`` — the share of seeds (10; quick: 3) in which the robot
   goes round the L of section IV.C to the goal without touching it; criterion = 1 (the paper's
   photos: "doesn't hit the wall").
@@ -35,8 +36,6 @@ from course_pkg.report import ReproRow
 FULL_SEEDS = 20
 QUICK_SEEDS = 3
 AVOID_SEEDS = 10
-#: The Monte Carlo's bar (cm): about twice the paper's worst fuzzy error (1.70 cm, Table VI).
-MC_BOUND_CM = 3.0
 #: Range of the drawn left/right motor mismatch in the Monte Carlo.
 MISMATCH_RANGE = 0.05
 
@@ -102,6 +101,7 @@ def reproduce(quick: bool = False, *, seeds: int | None = None, gains: dict | No
                      fz.energy / pid.energy, "< 1", bool(fz.energy < pid.energy)),
         ]
     for table, (job, _) in TABLES.items():
+        bound = paper_errors(table)[0]
         for kind in ("fuzzy", "pid_tuned"):
             errs = []
             collided = False
@@ -112,7 +112,8 @@ def reproduce(quick: bool = False, *, seeds: int | None = None, gains: dict | No
             p95 = float(np.percentile(errs, 95))
             rows.append(ReproRow(f"montecarlo.{table}.{kind}.p95_cm",
                                  f"95th percentile of the tracking error over {n} seeds (noise, motor mismatch), {kind}",
-                                 "cm", None, p95, f"<= {MC_BOUND_CM} cm", bool(p95 <= MC_BOUND_CM and not collided)))
+                                 "cm", None, p95, f"<= {bound} cm (the paper's fuzzy error), no collision",
+                                 bool(p95 <= bound and not collided)))
     return rows + anticollision_rows(QUICK_SEEDS if quick else AVOID_SEEDS)
 
 

@@ -8,8 +8,8 @@ Kinematics (section II.D, with the errata fixed: eq. (1) is printed twice, and e
     θ(k+1) = θ(k) + Δt/b · f2(k)                     f2 = V_R − V_L        (3), (5)
 
 V_R, V_L are the wheel rim speeds (m/s). The motors are 12 V DC motors; the paper's controllers
-output a voltage, so the simulated motor is first order, τ v̇ = k u − v with k = top speed / 12 V,
-plus a dead band (static friction) and a small left/right gain mismatch: an open-loop straight drive
+output a voltage, so the simulated motor is first order, τ v̇ = k (u − u₀ sgn u) − v beyond a dead
+band u₀ (static friction; k = top speed / (12 V − u₀)), zero inside it, and a small left/right gain mismatch: an open-loop straight drive
 curves, as a real one does. The body is a pymunk box driven through the shared driven-body recipe,
 so walls stop it; the rangers are ray casts (``course_pkg.planar``).
 """
@@ -100,8 +100,9 @@ class RobotParams:
 
     @property
     def motor_gain(self) -> float:
-        """k (m/s per V): top speed at full voltage."""
-        return self.top_speed / self.motor_voltage
+        """k (m/s per V) beyond the dead band: the top speed at full voltage,
+        top_speed / (motor_voltage − motor_dead_band)."""
+        return self.top_speed / (self.motor_voltage - self.motor_dead_band)
 
 
 def motor_speed_target(u, params: RobotParams, gain_factor=1.0) -> np.ndarray:
@@ -109,8 +110,7 @@ def motor_speed_target(u, params: RobotParams, gain_factor=1.0) -> np.ndarray:
     0 inside it; ``u`` is clipped to ±motor_voltage first."""
     u = np.clip(np.asarray(u, dtype=float), -params.motor_voltage, params.motor_voltage)
     eff = np.sign(u) * np.maximum(np.abs(u) - params.motor_dead_band, 0.0)
-    full = params.motor_voltage - params.motor_dead_band
-    return gain_factor * params.top_speed * eff / full
+    return gain_factor * params.motor_gain * eff
 
 
 @dataclass(frozen=True)
@@ -188,6 +188,7 @@ class I90Robot:
         self.gain = np.array([1.0 + p.motor_gain_mismatch, 1.0 - p.motor_gain_mismatch])   # right, left
         self.wheel_speed = np.zeros(2)             # rim speeds (m/s): right, left
         self.travel = np.zeros(2)                  # odometer of each wheel from its encoder (m)
+        self.speed = 0.0                           # forward speed over the last period, from the encoders (m/s)
         self._count_remainder = np.zeros(2)
         self.time = 0.0
         self.collided = False
@@ -230,8 +231,9 @@ class I90Robot:
         counts = travelled * p.encoder_counts_per_rev / (np.pi * p.wheel_diameter) + self._count_remainder
         whole = np.trunc(counts)
         self._count_remainder = counts - whole
-        self.travel += encoder_counts_to_speed(whole, p.control_period, p.wheel_diameter,
-                                               p.encoder_counts_per_rev) * p.control_period
+        rim = encoder_counts_to_speed(whole, p.control_period, p.wheel_diameter, p.encoder_counts_per_rev)
+        self.travel += rim * p.control_period
+        self.speed = float(rim.mean())
         return whole.astype(int)
 
     def ultrasonic(self, which: str = "front", noise: bool = True) -> float:
