@@ -1,0 +1,1 @@
+"""Chapter restaurant (paper 6)."""
