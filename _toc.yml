@@ -50,3 +50,11 @@ parts:
           - file: book/shaping/simulations
           - file: book/shaping/results
           - file: book/shaping/exercises
+      - file: book/restaurant/index
+        sections:
+          - file: book/restaurant/amcl
+          - file: book/restaurant/navigation
+          - file: book/restaurant/allocation
+          - file: book/restaurant/service
+          - file: book/restaurant/results
+          - file: book/restaurant/exercises

@@ -69,3 +69,13 @@ def test_bad_source_and_points():
         dijkstra(np.zeros((2, 2)), 2)
     with pytest.raises(ValueError, match="unknown point"):
         route(load_restaurant(), "bar", "kitchen")
+
+
+def test_shortest_path_checks_its_input():
+    for bad_prev in ([0.5, -1], [3, -1], [-2, -1]):
+        with pytest.raises(ValueError, match="previous"):
+            shortest_path(np.array(bad_prev), 0)
+    with pytest.raises(ValueError, match="target"):
+        shortest_path(np.array([-1, 0]), True)
+    with pytest.raises(ValueError, match="cycle"):
+        shortest_path(np.array([1, 0]), 0)

@@ -61,10 +61,16 @@ def dijkstra(weights, source: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shortest_path(previous, target: int) -> list[int]:
-    """The vertices from the source to ``target`` read back through ``previous``; [] if unreachable
-    (``previous[target] == -1`` and ``target`` is not the source)."""
-    prev = np.asarray(previous, dtype=int)
-    if not 0 <= int(target) < len(prev):
+    """The vertices from the source to ``target`` read back through ``previous`` (V,) (as
+    :func:`dijkstra` returns it: −1 marks the source and unreachable vertices). ``previous`` alone
+    cannot tell the two apart: an unreachable target gives ``[target]``, so check its distance.
+    """
+    prev = np.asarray(previous)
+    if prev.ndim != 1 or prev.size == 0 or not np.issubdtype(prev.dtype, np.integer):
+        raise ValueError(f"previous must be a non-empty 1-D integer array, got {prev!r}")
+    if np.any((prev < -1) | (prev >= len(prev))):
+        raise ValueError("previous must hold vertex indices or -1")
+    if isinstance(target, bool) or not isinstance(target, (int, np.integer)) or not 0 <= target < len(prev):
         raise ValueError(f"target must be a vertex index in 0..{len(prev) - 1}, got {target!r}")
     path = [int(target)]
     while prev[path[-1]] >= 0:

@@ -16,6 +16,10 @@
   the optimum; it pays for priority and speed).
 * ``dijkstra.max_difference`` (m): ours against ``scipy.sparse.csgraph.dijkstra`` on the floor's
   graph from every source; criterion < 1e-9.
+* ``amcl.initial_particles``, ``amcl.final_particles``: KLD-sampling's sample size at the start of
+  a global localization (the cloud covers the floor; criterion: the cap M_max) and at its end
+  (criterion < 0.3 M_max: the cloud has converged and KLD-sampling shrank it);
+  ``amcl.final_error`` (m): |estimate − truth| at the end; criterion < 0.2 m. Seed 0.
 """
 
 from __future__ import annotations
@@ -93,4 +97,20 @@ def reproduce(quick: bool = False) -> list[ReproRow]:
                for s in range(len(w)))
     rows.append(ReproRow("dijkstra.max_difference", "ours against scipy, every source of the floor's graph", "m",
                          None, diff, "< 1e-9", diff < 1e-9))
-    return rows
+    return rows + amcl_rows()
+
+
+def amcl_rows(seed: int = 0) -> list[ReproRow]:
+    """The three ``amcl.*`` rows (module docstring)."""
+    from course_pkg.restaurant.kld import run_global_localization
+
+    g = run_global_localization(seed)
+    m_max = g.params.max_particles
+    m0, m1, err = float(g.n_particles[0]), float(g.n_particles[-1]), float(g.error[-1])
+    return [
+        ReproRow("amcl.initial_particles", "KLD-sampling's sample size at the first update (global localization)",
+                 "1", None, m0, f"= M_max = {m_max}", m0 == m_max),
+        ReproRow("amcl.final_particles", "KLD-sampling's sample size at the last update", "1", None, m1,
+                 f"< {0.3 * m_max:g}", m1 < 0.3 * m_max),
+        ReproRow("amcl.final_error", "|estimate - truth| at the last update", "m", None, err, "< 0.2 m", err < 0.2),
+    ]

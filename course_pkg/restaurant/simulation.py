@@ -188,7 +188,7 @@ def pursuit_command(pose, goal, max_speed, max_turn_rate, gain=2.0):
     return max_speed * max(np.cos(err), 0.0), float(np.clip(gain * err, -max_turn_rate, max_turn_rate))
 
 
-def run_service(planner: str = "dwa", seed: int = 0, max_time: float = 600.0, tasks=None,
+def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None,
                 dt: float = 0.1) -> ServiceRun:
     """Serve ``tasks`` (default :func:`table4_tasks`) with the three robots; see the module docstring."""
     if planner not in ("dwa", "pursuit"):

@@ -1,0 +1,285 @@
+"""Exercises of the restaurant chapter (notebook ``restaurant``): the global planner's Dijkstra
+(Table II) and the path it reads back, the KLD sample size of the adaptive localization (Table I,
+line 16), and one round of the Boss node's market (section IV.2, Fig. 7), each checked against the
+package's reference on edge cases first, then seeded random inputs.
+
+The student writes plain functions of arrays. Two references are thin wrappers:
+:func:`dijkstra_distances` keeps the distances of :func:`~course_pkg.restaurant.graph.dijkstra`
+(not its ``previous``), and :func:`auction_winners` builds the package's
+:class:`~course_pkg.restaurant.allocation.Task` objects from a cost matrix and a priority vector and
+runs :func:`~course_pkg.restaurant.allocation.auction` on them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from course_pkg.checker import Case, Exercise
+from course_pkg.restaurant.allocation import PRIORITY, Task, auction
+from course_pkg.restaurant.graph import dijkstra, route, shortest_path
+from course_pkg.restaurant.kld import kld_sample_size
+from course_pkg.restaurant.world import load_restaurant
+from course_pkg.validation import as_float_array
+
+#: Rank → kind of task (the inverse of :data:`~course_pkg.restaurant.allocation.PRIORITY`).
+KINDS = {rank: kind for kind, rank in PRIORITY.items()}
+
+
+def dijkstra_distances(weights, source):
+    """Reference: Table II, the distances (V,) from ``source`` over the graph ``weights`` (V, V)
+    (``weights[u, v] > 0`` the length of edge u → v, 0 = no edge), ∞ where unreachable:
+    ``dijkstra(weights, source)[0]``."""
+    return dijkstra(weights, source)[0]
+
+
+def auction_winners(costs, priorities):
+    """Reference: one round of the market of section IV.2 in plain arrays.
+
+    ``costs`` (R, T): the bid (m) of each of R free robots for each of T waiting tasks (finite);
+    ``priorities`` (T,): each task's rank, 0 reception, 1 meal delivery, 2 plate retrieval (lower is
+    served first; equal ranks first in, first out, i.e. by task index). Returns the winning robot of
+    each task (T,) int, −1 for a task left unsold because the robots ran out.
+
+    Wraps :func:`~course_pkg.restaurant.allocation.auction`: task j becomes ``Task("task j",
+    KINDS[priorities[j]], order=j)`` and robot r bids ``costs[r, j]``; the auction offers the tasks in
+    queue order, each to the robots still free, the lowest bid winning (ties: the lower robot index).
+    """
+    c = as_float_array("costs", costs)
+    if c.ndim != 2:
+        raise ValueError(f"costs must be an (R, T) matrix, got shape {c.shape}")
+    n_robots, n_tasks = c.shape
+    p = as_float_array("priorities", priorities, (n_tasks,))
+    bad = ~np.isin(p, list(KINDS))
+    if np.any(bad):
+        raise ValueError(f"priorities must be 0 (reception), 1 (meal delivery) or 2 (plate retrieval), "
+                         f"got {p[bad][0]:g}")
+    tasks = [Task(f"task {j}", KINDS[int(p[j])], "", "", order=j) for j in range(n_tasks)]
+    winners = np.full(n_tasks, -1, dtype=int)
+    for task, robot, _ in auction(tasks, range(n_robots), lambda r, t: c[r, t.order]):
+        winners[task.order] = robot
+    return winners
+
+
+# --------------------------------------------------------------------------- case helpers
+
+def _geometric_graph(rng, n: int, k: int) -> np.ndarray:
+    """(n, n) weights: n random points in a 10 m square, each joined both ways to its k nearest
+    neighbours, weighted by their distance (m)."""
+    p = rng.uniform(0.0, 10.0, (n, 2))
+    d = np.linalg.norm(p[:, None] - p[None], axis=-1)
+    w = np.zeros((n, n))
+    for i in range(n):
+        nn = np.argsort(d[i])[1:k + 1]
+        w[i, nn] = d[i, nn]
+        w[nn, i] = d[i, nn]
+    return w
+
+
+def _directed(rng, w: np.ndarray, drop: float) -> np.ndarray:
+    """``w`` with each directed edge u → v removed with probability ``drop``."""
+    return np.where(rng.random(w.shape) < drop, 0.0, w)
+
+
+def _floor():
+    r = load_restaurant()
+    return r, r.adjacency_matrix().astype(float), r.metric_weights()
+
+
+# --------------------------------------------------------------------------- cases
+
+def _dijkstra_cases(rng):
+    _, unit, metric = _floor()
+    isolated = np.zeros((9, 9))
+    isolated[:8, :8] = unit
+    detour = np.zeros((4, 4))
+    for u, v, length in [(0, 3, 10.0), (0, 2, 1.0), (2, 1, 1.0), (1, 3, 1.0)]:
+        detour[u, v] = detour[v, u] = length
+    one_way = np.zeros((3, 3))
+    one_way[0, 1], one_way[1, 2], one_way[2, 0] = 2.0, 3.0, 1.0
+    no_edge = np.array([[0.0, 0.0, 5.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    loop = np.array([[0.0, 1.5, 0.0], [2.5, 3.0, 0.5], [0.0, 4.0, 0.0]])
+    cases = [
+        Case((unit, 0), "edge: the floor's eq. (1), unit weights, from circle point 0: hop counts "
+                        "[0, 1, 2, 3, 4, 2, 4, 3]"),
+        Case((metric, 2), "edge: the floor's metric graph (m) from circle point 2, the standby point's"),
+        Case((metric, 6), "edge: the floor's metric graph from circle point 6, the dining room's east end"),
+        Case((detour, 0), "edge: a long direct edge 0-3 (10) and a detour 0-2-1-3 (1 + 1 + 1): dist[3] = 3; "
+                          "a distance is final when its vertex leaves the queue, not when it is first reached"),
+        Case((isolated, 0), "edge: the floor plus a 9th vertex with no edge: its distance is inf"),
+        Case((one_way, 1), "edge: directed, weights[u, v] is the edge u → v only (a one-way cycle 0 → 1 → 2 → 0, "
+                           "lengths 2, 3, 1): from 1, [4, 0, 3] (the transpose gives [2, 0, 3])"),
+        Case((np.zeros((1, 1)), 0), "edge: a single vertex: [0]"),
+        Case((no_edge, 0), "edge: 0 means no edge: weights[0, 1] = 0 is not a free ride, 0 → 2 → 1 costs 5 + 1"),
+        Case((np.zeros((3, 3)), 1), "edge: no edge at all: [inf, 0, inf]"),
+        Case((loop, 0), "edge: a self-loop weights[1, 1] = 3 and unequal lengths each way change nothing"),
+        Case((np.ones((2, 3)), 0), "bad input: a (2, 3) weights matrix must raise ValueError"),
+        Case((np.ones(4), 0), "bad input: 1-D weights must raise ValueError"),
+        Case((np.zeros((0, 0)), 0), "bad input: an empty graph must raise ValueError"),
+        Case((np.array([[0.0, -1.0], [1.0, 0.0]]), 0), "bad input: a negative weight must raise ValueError"),
+        Case((np.array([[0.0, np.nan], [1.0, 0.0]]), 0), "bad input: a NaN weight must raise ValueError"),
+        Case((np.array([[0.0, np.inf], [1.0, 0.0]]), 0),
+             "bad input: an infinite weight must raise ValueError (0, not inf, means no edge)"),
+        Case((unit, 8), "bad input: source 8 on 8 vertices must raise ValueError"),
+        Case((unit, -1), "bad input: source -1 must raise ValueError (not the last vertex)"),
+        Case((unit, 1.5), "bad input: source 1.5 is not a vertex index, must raise ValueError"),
+    ]
+    for _ in range(4):
+        n = int(rng.integers(5, 31))
+        cases.append(Case((_geometric_graph(rng, n, int(rng.integers(2, 5))), int(rng.integers(n))),
+                          "random geometric graph (each vertex joined to its nearest neighbours, lengths in m)"))
+    for _ in range(2):
+        n = int(rng.integers(5, 31))
+        w = _directed(rng, _geometric_graph(rng, n, int(rng.integers(2, 5))), 0.35)
+        cases.append(Case((w, int(rng.integers(n))), "random directed geometric graph, some vertices unreachable"))
+    n = int(rng.integers(4, 12))
+    w = np.where(rng.random((n, n)) < 0.4, rng.integers(1, 4, (n, n)), 0).astype(float)
+    cases.append(Case((w, int(rng.integers(n))), "random directed graph with integer lengths 1-3 (ties)"))
+    return cases
+
+
+def _shortest_path_cases(rng):
+    _, unit, metric = _floor()
+    unit_prev = dijkstra(unit, 0)[1]             # [-1, 0, 1, 2, 3, 1, 3, 5]
+    metric_prev = dijkstra(metric, 2)[1]         # [1, 2, -1, 2, 3, 1, 3, 6]
+    one_way = np.zeros((3, 3))
+    one_way[0, 1], one_way[1, 2] = 1.0, 1.0
+    cases = [
+        Case((unit_prev, 6), "edge: the floor's eq. (1) from circle point 0, to circle point 6: [0, 1, 2, 3, 6]"),
+        Case((metric_prev, 7), "edge: the floor's metric graph from circle point 2, to circle point 7"),
+        Case((metric_prev, 2), "edge: the target is the source (previous = -1 there): [2]"),
+        Case((dijkstra(one_way, 1)[1], 0),
+             "edge: an unreachable target (previous = -1 there too): the walk stops at once, [0]; the caller "
+             "tells it from the source because the path does not start at the source"),
+        Case((np.array([1, 2, 3, 4, 5, -1]), 0),
+             "edge: a chain with source 5, to 0: [5, 4, 3, 2, 1, 0], source first (read back, then reversed)"),
+        Case((np.array([-1]), 0), "edge: a single vertex: [0]"),
+        Case(([-1, 0, 0, 2, 2], 4), "previous as a Python list, a tree from 0: [0, 2, 4]"),
+        Case((np.array([-1, 0, 1]), 3), "bad input: target 3 on 3 vertices must raise ValueError"),
+        Case((np.array([-1, 0, 1]), -1),
+             "bad input: target -1 must raise ValueError (not Python's last element)"),
+        Case((np.array([1, 0, 1]), 2), "bad input: previous with a cycle 0 ↔ 1 must raise ValueError "
+                                       "(the walk never reaches -1)"),
+        Case((np.array([-1, 0, 2]), 2), "bad input: previous[2] = 2, a self-loop, must raise ValueError"),
+        Case((np.zeros(0, dtype=int), 0), "bad input: an empty previous must raise ValueError"),
+    ]
+    for directed in (False, False, True):
+        n = int(rng.integers(5, 31))
+        w = _geometric_graph(rng, n, int(rng.integers(2, 5)))
+        if directed:
+            w = _directed(rng, w, 0.35)
+        prev = dijkstra(w, int(rng.integers(n)))[1]
+        cases.append(Case((prev, int(rng.integers(n))),
+                          "random: previous of Dijkstra on a " + ("directed " if directed else "")
+                          + "geometric graph, a random target"))
+    for _ in range(2):
+        n = int(rng.integers(3, 40))
+        order = rng.permutation(n)
+        prev = np.full(n, -1)
+        for i in range(1, n):
+            prev[order[i]] = order[rng.integers(i)]  # a random tree rooted at order[0]
+        cases.append(Case((prev, int(rng.integers(n))), "random tree of previous pointers, a random target"))
+    return cases
+
+
+def _kld_cases(rng):
+    from scipy.stats import norm
+
+    amcl_delta = float(norm.sf(0.99))            # amcl's kld_z = 0.99 used as z itself
+    cases = [
+        Case((0, 0.05, 0.01), "edge: k = 0, no bin occupied: M_x = 1 (Table I updates M_x only when k > 1)"),
+        Case((1, 0.05, 0.01), "edge: k = 1, one bin: M_x = 1, the loop then stops at M_min"),
+        Case((2, 0.05, 0.01), "edge: k = 2, the first k the formula applies to: 65.86, the Wilson-Hilferty cube "
+                              "(the exact χ² quantile χ²(1, 0.99)/(2ε) gives 66.35)"),
+        Case((10, 0.05, 0.01), "the chapter's ε = 0.05, δ = 0.01 (z = 2.326, the upper quantile: "
+                               "norm.ppf(δ) gives -2.326)"),
+        Case((100, 0.05, 0.01), "k = 100 occupied bins: M_x grows about linearly in k"),
+        Case((5000, 0.05, 0.01), "edge: k = 5000: M_x far beyond amcl's max_particles (the cap is the loop's job)"),
+        Case((25, 0.1, 0.5), "edge: δ = 0.5: z = 0, only 1 - 2/(9(k-1)) is cubed"),
+        Case((40, 0.02, 0.9), "edge: δ = 0.9: z = -1.28 is negative, M_x < (k - 1)/(2ε)"),
+        Case((50, 0.01, amcl_delta), "amcl's defaults: kld_err ε = 0.01, kld_z = 0.99 used as z, "
+                                     "i.e. δ = 1 - Φ(0.99) = 0.161"),
+        Case((-1, 0.05, 0.01), "bad input: k = -1 must raise ValueError"),
+        Case((2.5, 0.05, 0.01), "bad input: k = 2.5 (a count of bins) must raise ValueError"),
+        Case((10, 0.0, 0.01), "bad input: ε = 0 must raise ValueError"),
+        Case((10, -0.05, 0.01), "bad input: a negative ε must raise ValueError"),
+        Case((10, np.inf, 0.01), "bad input: ε = inf must raise ValueError"),
+        Case((10, 0.05, 0.0), "bad input: δ = 0 must raise ValueError (z would be inf)"),
+        Case((10, 0.05, 1.0), "bad input: δ = 1 must raise ValueError"),
+        Case((10, 0.05, np.nan), "bad input: δ = NaN must raise ValueError"),
+    ]
+    for _ in range(5):
+        cases.append(Case((int(rng.integers(2, 3000)), float(rng.uniform(0.01, 0.3)), float(rng.uniform(0.001, 0.3))),
+                          "random k, ε and δ"))
+    cases.append(Case((int(rng.integers(0, 4)), float(rng.uniform(0.01, 0.3)), float(rng.uniform(0.001, 0.3))),
+                      "random small k (0 to 3), ε and δ"))
+    return cases
+
+
+def _auction_cases(rng):
+    rest, _, metric = _floor()
+    robots = [(np.array(p[:2], dtype=float), rest.standby[1]) for p in rest.data["robots"]["start"]]
+    table4 = rest.data["tasks"]["table4"]
+    floor_costs = np.array([[route(rest, r, t["from"])[1] for t in table4] for r in robots])
+    floor_priorities = np.array([PRIORITY[t["kind"]] for t in table4])
+    cases = [
+        Case((floor_costs, floor_priorities),
+             "edge: the floor: R1-R3 at their start poses bid their route lengths (m) for Table IV's six tasks; "
+             "R2 wins Reception 1, R1 and R3 tie for Reception 2 (the lower index wins), R3 takes Meal "
+             "delivery 1, three tasks stay unsold"),
+        Case((np.array([[1.0, 2.0], [2.0, 10.0]]), np.array([0, 1])),
+             "edge: greedy by priority is not optimal: robot 0 wins task 0 (bid 1), robot 1 is left to bid 10 for "
+             "task 1 (total 11); the least-cost assignment, robot 1 → task 0 and robot 0 → task 1, costs 4"),
+        Case((np.array([[1.0, 2.0, 3.0]]), np.array([2, 1, 0])),
+             "edge: one robot, three tasks: it goes to task 2, the reception (rank 0), although task 0 came first"),
+        Case((np.array([[1.0, 1.0, 1.0], [5.0, 6.0, 7.0]]), np.array([1, 1, 1])),
+             "edge: equal ranks, first in first out: task 0 then task 1 are sold, task 2 waits"),
+        Case((np.full((3, 2), 4.0), np.array([0, 0])), "edge: equal bids: the lower robot index wins"),
+        Case((np.array([[3.0, 1.0], [2.0, 5.0], [0.5, 0.4], [9.0, 9.0]]), np.array([1, 0])),
+             "edge: more robots than tasks: task 1 (rank 0) first, robot 2 wins it and leaves the market, "
+             "then robot 1 beats robot 0 for task 0; robot 3 stays idle"),
+        Case((np.zeros((0, 3)), np.array([0, 1, 2])), "edge: no free robot: nothing is sold, [-1, -1, -1]"),
+        Case((np.zeros((2, 0)), np.zeros(0, dtype=int)), "edge: no waiting task: an empty array"),
+        Case((np.array([[2.0, 8.0, 1.0], [6.0, 3.0, 4.0], [7.0, 9.0, 2.0]]), np.array([1, 2, 0])),
+             "edge: a winner leaves the market: robot 0 wins task 2 (bid 1) and cannot also take task 0, "
+             "which goes to robot 1 (6 beats 7), task 1 to robot 2"),
+        Case((np.ones(3), np.array([0, 1, 2])), "bad input: 1-D costs must raise ValueError"),
+        Case((np.ones((2, 3)), np.array([0, 1])), "bad input: 2 priorities for 3 tasks must raise ValueError"),
+        Case((np.ones((2, 2)), np.array([[0, 1]])), "bad input: 2-D priorities must raise ValueError"),
+        Case((np.ones((2, 2)), np.array([0, 3])), "bad input: priority 3 (only 0, 1, 2) must raise ValueError"),
+        Case((np.ones((2, 2)), np.array([0.5, 1.0])), "bad input: priority 0.5 must raise ValueError"),
+        Case((np.array([[1.0, np.nan], [2.0, 3.0]]), np.array([0, 1])), "bad input: a NaN bid must raise ValueError"),
+        Case((np.array([[1.0, np.inf], [2.0, 3.0]]), np.array([0, 1])),
+             "bad input: an infinite bid must raise ValueError"),
+    ]
+    for _ in range(4):
+        r, t = int(rng.integers(1, 5)), int(rng.integers(1, 8))
+        cases.append(Case((rng.uniform(0.5, 15.0, (r, t)), rng.integers(0, 3, t)), "random bids and ranks"))
+    for _ in range(2):
+        r, t = int(rng.integers(2, 5)), int(rng.integers(2, 8))
+        cases.append(Case((rng.integers(1, 4, (r, t)).astype(float), rng.integers(0, 3, t)),
+                          "random integer bids 1-3 (ties likely) and ranks"))
+    dist = np.array([dijkstra(metric, v)[0] for v in range(len(metric))])   # all-pairs, (8, 8) m
+    at = rng.integers(0, len(metric), int(rng.integers(2, 5)))
+    via = rng.integers(0, len(metric), int(rng.integers(2, 8)))
+    cases.append(Case((dist[np.ix_(at, via)], rng.integers(0, 3, len(via))),
+                      "random: robots at random circle points of the floor bid their graph distances (m)"))
+    return cases
+
+
+EXERCISES = [
+    Exercise(id="restaurant.dijkstra", function="dijkstra_distances", reference=dijkstra_distances,
+             make_cases=_dijkstra_cases, points=2.0,
+             summary="Table II: Dijkstra's distances from a source, inf where unreachable"),
+    Exercise(id="restaurant.shortest_path", function="shortest_path", reference=shortest_path,
+             make_cases=_shortest_path_cases, points=1.0,
+             summary="Table II's previous[]: the vertices from the source to a target"),
+    Exercise(id="restaurant.kld_sample_size", function="kld_sample_size", reference=kld_sample_size,
+             make_cases=_kld_cases, points=1.0,
+             summary="Table I, line 16: the KLD sample size M_x for k occupied bins"),
+    Exercise(id="restaurant.auction", function="auction_winners", reference=auction_winners,
+             make_cases=_auction_cases, points=2.0,
+             summary="Fig. 7, section IV.2: one round of the market, by priority then lowest bid"),
+]
+
+#: Exercise notebooks of this chapter and the exercises each one grades.
+NOTEBOOKS = {"restaurant": [e.id for e in EXERCISES]}

@@ -1,0 +1,261 @@
+"""The restaurant chapter's exercises: the references pass their own checks, the cases cover edges,
+random inputs and bad inputs, and plausible wrong answers fail with a message naming the failing
+input."""
+
+import heapq
+
+import nbformat
+import numpy as np
+import pytest
+from scipy.optimize import linear_sum_assignment
+from scipy.stats import chi2, norm
+
+from course_pkg.checker import get_exercise, notebook_exercises, run_checks
+from course_pkg.paths import repo_root
+from course_pkg.restaurant import exercises
+from course_pkg.restaurant.graph import dijkstra, shortest_path
+from course_pkg.restaurant.kld import kld_sample_size
+
+EX = {e.id: e for e in exercises.EXERCISES}
+
+
+def _failures(result) -> str:
+    """Every failing case's line (the message lists the first few only)."""
+    return "\n".join(result.failures)
+
+
+def test_ids_and_notebook():
+    assert list(EX) == ["restaurant.dijkstra", "restaurant.shortest_path", "restaurant.kld_sample_size",
+                        "restaurant.auction"]
+    assert exercises.NOTEBOOKS == {"restaurant": list(EX)}
+    assert [e.id for e in notebook_exercises("restaurant")] == list(EX)
+    assert get_exercise("restaurant.auction").function == "auction_winners"
+    assert EX["restaurant.shortest_path"].reference is shortest_path
+    assert EX["restaurant.kld_sample_size"].reference is kld_sample_size
+
+
+@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
+@pytest.mark.parametrize("seed", [123, 20261213])
+def test_reference_passes_its_own_check(ex, seed):
+    result = run_checks(ex, ex.reference, seed=seed)
+    assert result.status == "passed", result.message
+
+
+@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
+def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
+    cases = ex.cases(7)
+    labels = [c.label for c in cases]
+    assert any(lbl.startswith("edge") for lbl in labels) and labels[-1].startswith("random")
+    first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
+    assert all(lbl.startswith("random") for lbl in labels[first_random:])
+    for case in cases:
+        raised = ex.expected(case).error == "ValueError"
+        assert raised == case.label.startswith("bad input"), case.label
+    assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])  # random cases follow the seed
+
+
+@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
+def test_integer_arguments_are_python_ints(ex):
+    """The grader sends numpy integers as Python ints: the notebook's check must see the same types."""
+    for case in ex.cases(3):
+        assert not any(isinstance(a, np.integer) for a in case.args), case.label
+
+
+def test_dijkstra_reference_is_the_package_distances_and_matches_scipy_on_the_random_cases():
+    from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
+
+    ex = EX["restaurant.dijkstra"]
+    for case in ex.cases(5):
+        if case.label.startswith("random"):
+            w, s = case.args
+            assert np.allclose(ex.reference(w, s), scipy_dijkstra(w, indices=s, directed=True))
+            assert np.array_equal(ex.reference(w, s), dijkstra(w, s)[0])
+    unit = next(c for c in ex.cases(0) if "unit weights" in c.label)
+    assert ex.expected(unit).value.tolist() == [0, 1, 2, 3, 4, 2, 4, 3]
+
+
+def _validated(w, source):
+    w = np.asarray(w, dtype=float)
+    if w.ndim != 2 or w.shape[0] != w.shape[1] or w.shape[0] == 0 or not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise ValueError("weights")
+    if isinstance(source, bool) or not isinstance(source, (int, np.integer)) or not 0 <= source < len(w):
+        raise ValueError("source")
+    return w
+
+
+def test_dijkstra_that_fixes_a_distance_when_first_reached_fails_on_the_detour():
+    def first_reached(weights, source):
+        w = _validated(weights, source)
+        dist = np.full(len(w), np.inf)
+        dist[source] = 0.0
+        queue = [(0.0, source)]
+        while queue:
+            d, u = heapq.heappop(queue)
+            for v in np.flatnonzero(w[u]):
+                if dist[v] == np.inf:
+                    dist[v] = d + w[u, v]
+                    heapq.heappush(queue, (dist[v], int(v)))
+        return dist
+
+    result = run_checks(EX["restaurant.dijkstra"], first_reached)
+    assert result.status == "failed" and 0 < result.points < result.max_points
+    assert "a long direct edge" in result.message and "expected array([0., 2., 1., 3.])" in result.message
+    assert "eq. (1), unit weights" not in result.message           # breadth-first search is right there
+
+
+def test_dijkstra_with_zero_as_an_edge_or_the_transposed_matrix_fails():
+    def zero_is_an_edge(weights, source):
+        w = _validated(weights, source)
+        n = len(w)
+        dist = np.full(n, np.inf)
+        dist[source] = 0.0
+        done = np.zeros(n, dtype=bool)
+        queue = [(0.0, source)]
+        while queue:
+            d, u = heapq.heappop(queue)
+            if done[u]:
+                continue
+            done[u] = True
+            for v in range(n):                                  # every v, w[u, v] = 0 included
+                if d + w[u, v] < dist[v]:
+                    dist[v] = d + w[u, v]
+                    heapq.heappush(queue, (dist[v], v))
+        return dist
+
+    result = run_checks(EX["restaurant.dijkstra"], zero_is_an_edge)
+    assert result.status == "failed" and "0 means no edge" in _failures(result)
+    assert "expected array([0., 6., 5.]), returned array([0., 0., 0.])" in _failures(result)
+
+    transposed = run_checks(EX["restaurant.dijkstra"], lambda w, s: exercises.dijkstra_distances(np.asarray(w).T, s))
+    assert transposed.status == "failed" and "one-way cycle" in transposed.message
+    assert "expected array([4., 0., 3.]), returned array([2., 0., 3.])" in transposed.message
+
+
+def test_dijkstra_without_input_checks_fails_the_bad_inputs():
+    def unchecked(weights, source):
+        return exercises.dijkstra_distances(np.nan_to_num(np.abs(np.asarray(weights, dtype=float)), posinf=0.0),
+                                            int(source) % len(weights))
+
+    result = run_checks(EX["restaurant.dijkstra"], unchecked)
+    assert result.status == "failed" and "should raise ValueError" in result.message
+
+
+def test_shortest_path_not_reversed_or_wrapping_negative_targets_fails():
+    not_reversed = run_checks(EX["restaurant.shortest_path"], lambda p, t: shortest_path(p, t)[::-1])
+    assert not_reversed.status == "failed" and "a chain with source 5" in not_reversed.message
+
+    def wraps(previous, target):
+        prev = list(previous)
+        return shortest_path(prev, target % len(prev)) if prev else shortest_path(prev, target)
+
+    result = run_checks(EX["restaurant.shortest_path"], wraps)
+    assert result.status == "failed" and "target -1 must raise ValueError" in result.message
+
+    def no_cycle_check(previous, target):
+        prev = np.asarray(previous, dtype=int)
+        if not 0 <= target < len(prev):
+            raise ValueError("target")
+        path = [int(target)]
+        while prev[path[-1]] >= 0 and len(path) <= 3 * len(prev):
+            path.append(int(prev[path[-1]]))
+        return path[::-1]
+
+    result = run_checks(EX["restaurant.shortest_path"], no_cycle_check)
+    assert result.status == "failed" and "cycle" in result.message
+
+
+def _kld(k, epsilon, delta, *, power=3, df=None, z=None):
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0 or not (np.isfinite(epsilon) and epsilon > 0) \
+            or not 0 < delta < 1:
+        raise ValueError("bad input")
+    if k <= 1:
+        return 1.0
+    n = k - 1 if df is None else df(k)
+    a = 2 / (9 * n)
+    zz = norm.ppf(1 - delta) if z is None else z(delta)
+    return n / (2 * epsilon) * (1 - a + np.sqrt(a) * zz) ** power
+
+
+@pytest.mark.parametrize("wrong, label", [
+    (lambda k, e, d: _kld(k, e, d, power=2), "k = 2, the first k"),                     # the square, not the cube
+    (lambda k, e, d: _kld(k, e, d, df=lambda k: k), "k = 2, the first k"),              # k where k − 1 belongs
+    (lambda k, e, d: _kld(k, e, d, z=norm.ppf), "the upper quantile"),                  # z_δ, not z_{1−δ}
+    (lambda k, e, d: _kld(k, e, d, z=lambda d: 0.99), "the chapter's ε = 0.05"),        # amcl's kld_z as z
+    (lambda k, e, d: _kld(k, e, d) and (1.0 if k <= 1 else chi2.ppf(1 - d, k - 1) / (2 * e)), "exact χ² quantile"),
+    (lambda k, e, d: _kld(max(k, 2), e, d), "k = 0, no bin occupied"),                 # no k ≤ 1 convention
+])
+def test_kld_wrong_formulas_fail(wrong, label):
+    result = run_checks(EX["restaurant.kld_sample_size"], wrong)
+    assert result.status == "failed", result.message
+    if label == "exact χ² quantile":
+        assert "expected 65.8577, got 66.349" in result.message
+    else:
+        assert label in _failures(result)
+
+
+def test_kld_with_the_square_prints_the_expected_and_the_returned_value():
+    result = run_checks(EX["restaurant.kld_sample_size"], lambda k, e, d: _kld(k, e, d, power=2))
+    line = next(ln for ln in result.message.splitlines() if "k = 2, the first k" in ln)
+    assert "kld_sample_size(k=2, epsilon=0.05, delta=0.01)" in line and "expected 65.8577" in line
+
+
+def test_auction_by_the_optimal_assignment_or_ignoring_priority_fails():
+    def hungarian(costs, priorities):
+        c = np.asarray(costs, dtype=float)
+        winners = np.full(c.shape[1], -1)
+        if c.size:
+            rows, cols = linear_sum_assignment(c)
+            winners[cols] = rows
+        return winners
+
+    result = run_checks(EX["restaurant.auction"], hungarian)
+    assert result.status == "failed" and "greedy by priority is not optimal" in result.message
+    assert "expected array([0, 1]), returned array([1, 0])" in result.message
+
+    fifo_only = run_checks(EX["restaurant.auction"], lambda c, p: exercises.auction_winners(c, np.zeros(len(p), int)))
+    assert fifo_only.status == "failed" and "one robot, three tasks" in fifo_only.message
+
+    def unstable(costs, priorities):                          # ranks reversed within a level: LIFO
+        p = np.asarray(priorities, dtype=float)
+        t = len(p)
+        order = np.lexsort((-np.arange(t), p)) if t else np.zeros(0, int)
+        out = np.full(t, -1)
+        c = np.asarray(costs, dtype=float)
+        if c.ndim != 2 or not np.all(np.isfinite(c)) or p.shape != (c.shape[1],) or not np.all(np.isin(p, (0, 1, 2))):
+            raise ValueError("bad input")
+        free = list(range(c.shape[0]))
+        for j in order:
+            if not free:
+                break
+            out[j] = free.pop(int(np.argmin(c[free, j])))
+        return out
+
+    result = run_checks(EX["restaurant.auction"], unstable)
+    assert result.status == "failed" and "first in first out" in result.message
+
+
+def test_auction_floor_case_has_an_exact_tie():
+    ex = EX["restaurant.auction"]
+    floor = ex.cases(0)[0]
+    costs, priorities = floor.args
+    assert costs.shape == (3, 6) and priorities.tolist() == [0, 0, 1, 1, 2, 2]
+    assert costs[0, 1] == costs[2, 1]                                 # R1 and R3 tie for Reception 2
+    assert ex.expected(floor).value.tolist() == [1, 0, 2, -1, -1, -1]
+
+
+def test_stubs_are_not_attempted():
+    def stub(*args):
+        raise NotImplementedError("Replace this line with your solution.")
+
+    for ex in exercises.EXERCISES:
+        assert run_checks(ex, stub).status == "not_attempted"
+
+
+def test_solutions_are_written_from_the_tables():
+    """The solved notebook must not call the package's references (only the checker)."""
+    nb = nbformat.read(repo_root() / "solutions" / "restaurant.ipynb", as_version=4)
+    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    assert "course_pkg.restaurant" not in code and "from course_pkg.checker import check" in code
+    assert nb.metadata["course"] == {"chapter": "restaurant", "notebook": "restaurant", "role": "solution"}
+    for ex in exercises.EXERCISES:
+        assert f'check("{ex.id}", {ex.function})' in code
