@@ -1,9 +1,10 @@
 """``python -m course_pkg bench restaurant``: Dijkstra and the assignment against scipy, the local
 planner, and the whole service.
 
-* ``dijkstra.vN`` (N = 8, 1000, 10000): single-source shortest paths on a random geometric graph
+* ``dijkstra.vN`` (N = 8, 1000, 3000): single-source shortest paths on a random geometric graph
   of N vertices (each joined to its 6 nearest neighbours), ours (Table II with a binary heap, in
-  Python) against ``scipy.sparse.csgraph.dijkstra`` (compiled); the distances are checked equal.
+  Python, on a dense matrix as Table II reads it) against ``scipy.sparse.csgraph.dijkstra``
+  (compiled, sparse); the distances are checked equal.
 * ``allocation.rR_tT``: one auction round, R free robots and T tasks with random costs, against
   the optimal assignment ``scipy.optimize.linear_sum_assignment``.
 * ``dwa.command``: one local-planner command in the restaurant with two other robots about;
@@ -39,7 +40,7 @@ def run(quick: bool = False) -> list[BenchRow]:
 
     rng = np.random.default_rng(0)
     rows = []
-    for n in ((8, 1000) if quick else (8, 1000, 10000)):
+    for n in ((8, 1000) if quick else (8, 1000, 3000)):      # dense weights: 3000² floats = 72 MB
         w = geometric_graph(n, rng) if n > 8 else _restaurant_weights()
         sparse = csr_matrix(w)
         ours_d = dijkstra(w, 0)[0]
