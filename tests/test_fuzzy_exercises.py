@@ -22,26 +22,6 @@ def test_ids_and_notebook():
     assert get_exercise("fuzzy.sugeno").function == "sugeno_output"
 
 
-@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
-@pytest.mark.parametrize("seed", [123, 20261213])
-def test_reference_passes_its_own_check(ex, seed):
-    result = run_checks(ex, ex.reference, seed=seed)
-    assert result.status == "passed", result.message
-
-
-@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
-def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
-    cases = ex.cases(7)
-    labels = [c.label for c in cases]
-    assert any(lbl.startswith("edge") for lbl in labels) and labels[-1].startswith("random")
-    first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
-    assert all(lbl.startswith("random") for lbl in labels[first_random:])
-    for case in cases:
-        raised = ex.expected(case).error == "ValueError"
-        assert raised == case.label.startswith("bad input"), case.label
-    assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])  # random cases follow the seed
-
-
 def test_kinematics_with_h_read_as_half_the_wheel_base_fails_on_the_spin():
     wrong = run_checks(EX["fuzzy.kinematics"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, b / 2))
     assert wrong.status == "failed" and 0 < wrong.points < wrong.max_points

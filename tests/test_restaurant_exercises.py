@@ -35,26 +35,6 @@ def test_ids_and_notebook():
 
 
 @pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
-@pytest.mark.parametrize("seed", [123, 20261213])
-def test_reference_passes_its_own_check(ex, seed):
-    result = run_checks(ex, ex.reference, seed=seed)
-    assert result.status == "passed", result.message
-
-
-@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
-def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
-    cases = ex.cases(7)
-    labels = [c.label for c in cases]
-    assert any(lbl.startswith("edge") for lbl in labels) and labels[-1].startswith("random")
-    first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
-    assert all(lbl.startswith("random") for lbl in labels[first_random:])
-    for case in cases:
-        raised = ex.expected(case).error == "ValueError"
-        assert raised == case.label.startswith("bad input"), case.label
-    assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])  # random cases follow the seed
-
-
-@pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
 def test_integer_arguments_are_python_ints(ex):
     """The grader sends numpy integers as Python ints: the notebook's check must see the same types."""
     for case in ex.cases(3):

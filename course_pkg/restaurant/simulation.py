@@ -28,6 +28,7 @@ import pymunk
 
 from course_pkg.planar import add_driven_body, wrap_angle
 from course_pkg.restaurant.allocation import Task, auction
+from course_pkg.restaurant.dwa import DWAParams, detour_path, distance_to_segments, dwa_command, lookahead_goal
 from course_pkg.restaurant.graph import route
 from course_pkg.restaurant.world import load_restaurant
 from course_pkg.validation import positive
@@ -109,20 +110,6 @@ class _Robot:
         return np.array([b.position.x, b.position.y, float(wrap_angle(b.angle))])
 
 
-def _local_goal(route_pts, position, lookahead=LOOKAHEAD):
-    """The point ``lookahead`` ahead of the route's closest point to ``position``."""
-    seg = np.diff(route_pts, axis=0)
-    lens = np.linalg.norm(seg, axis=1)
-    cum = np.concatenate([[0.0], np.cumsum(lens)])
-    rel = position - route_pts[:-1]
-    tt = np.clip(np.einsum("ij,ij->i", rel, seg) / np.maximum(lens ** 2, 1e-12), 0, 1)
-    near = route_pts[:-1] + tt[:, None] * seg
-    k = int(np.argmin(np.linalg.norm(near - position, axis=1)))
-    s = min(cum[k] + tt[k] * lens[k] + lookahead, cum[-1])
-    j = min(int(np.searchsorted(cum, s, side="right")) - 1, len(seg) - 1)
-    return route_pts[j] + (s - cum[j]) / max(lens[j], 1e-12) * seg[j]
-
-
 def _claims(o, point) -> bool:
     """Does robot ``o`` hold the task point ``point`` (near it and bound for, serving at or leaving it)?"""
     if np.hypot(*(o.pose[:2] - point)) >= HOLD_DISTANCE:
@@ -162,8 +149,6 @@ def _rank(r) -> tuple:
 def _park_point(route_pts, position, walls):
     """A point :data:`PARK_OFFSET` to the side of the route at ``position``, on whichever side is
     farther from the walls."""
-    from course_pkg.restaurant.dwa import distance_to_segments
-
     k = _next_vertex(route_pts, position)
     d = route_pts[min(k, len(route_pts) - 1)] - route_pts[k - 1]
     d = d / max(np.linalg.norm(d), 1e-12)
@@ -205,7 +190,6 @@ def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None,
     waiting = list(tasks if tasks is not None else table4_tasks(rest))
     records = {}
     if planner == "dwa":
-        from course_pkg.restaurant.dwa import DWAParams, detour_path, dwa_command
         params = DWAParams()
     steps = int(round(positive("max_time", max_time) / dt))
     ts, poses = [], []
@@ -255,7 +239,7 @@ def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None,
                         v, w = dwa_command(pose, r.velocity, hop, r.park, rest.walls, others, params, dt)
                 else:
                     r.park = None
-                    goal = _local_goal(r.route, pose[:2])
+                    goal = lookahead_goal(r.route, pose[:2], LOOKAHEAD)[0]
                     if planner == "dwa":
                         others = np.array([o.pose[:2] for o in robots if o is not r])
                         t0, p0 = r.progress_mark

@@ -1,0 +1,32 @@
+"""What every chapter's exercise definitions promise, checked for the chapters written to the
+label convention (cases labelled "edge ...", "bad input ...", then "random ..."): each reference
+passes its own check, edge cases come first, exactly the bad inputs raise ValueError, and the random
+cases follow the seed."""
+
+import pytest
+
+from course_pkg.checker import run_checks
+from course_pkg.fuzzy import exercises as fuzzy
+from course_pkg.restaurant import exercises as restaurant
+
+EXERCISES = fuzzy.EXERCISES + restaurant.EXERCISES
+
+
+@pytest.mark.parametrize("ex", EXERCISES, ids=lambda e: e.id)
+@pytest.mark.parametrize("seed", [123, 20261213])
+def test_reference_passes_its_own_check(ex, seed):
+    result = run_checks(ex, ex.reference, seed=seed)
+    assert result.status == "passed", result.message
+
+
+@pytest.mark.parametrize("ex", EXERCISES, ids=lambda e: e.id)
+def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
+    cases = ex.cases(7)
+    labels = [c.label for c in cases]
+    assert any(lbl.startswith("edge") for lbl in labels) and labels[-1].startswith("random")
+    first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
+    assert all(lbl.startswith("random") for lbl in labels[first_random:])
+    for case in cases:
+        raised = ex.expected(case).error == "ValueError"
+        assert raised == case.label.startswith("bad input"), case.label
+    assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])  # random cases follow the seed
