@@ -45,7 +45,7 @@ def _cmd_reproduce(args) -> int:
     if args.json:
         print(json.dumps({"chapter": args.chapter, "rows": rows}, indent=1))
     else:
-        print(table(rows, ["id", "quantity", "unit", "paper", "ours", "criterion", "ok"]))
+        print(table(rows, ["id", "kind", "quantity", "unit", "paper", "ours", "criterion", "ok"]))
     return 0
 
 

@@ -10,9 +10,17 @@ import time
 from dataclasses import asdict, dataclass
 
 
+ROW_KINDS = ("reproduction", "check", "paper_arithmetic")
+
+
 @dataclass
 class ReproRow:
-    """One reproduced figure: the paper's value beside ours, and the chapter's verdict."""
+    """One reproduced figure: the paper's value beside ours, and the chapter's verdict.
+
+    ``kind`` (COURSE.md): ``reproduction`` (a number the paper printed, compared by a two-sided
+    tolerance), ``check`` (a property of ours that could fail) or ``paper_arithmetic`` (derived
+    from the paper's printed numbers only; shown, never counted as reproduced).
+    """
 
     id: str
     quantity: str
@@ -21,9 +29,15 @@ class ReproRow:
     ours: float
     criterion: str
     ok: bool
+    kind: str = "reproduction"
+
+    def __post_init__(self):
+        if self.kind not in ROW_KINDS:
+            raise ValueError(f"kind: {self.kind!r} is not one of {ROW_KINDS}")
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        return {k: d[k] for k in ("id", "kind", "quantity", "unit", "paper", "ours", "criterion", "ok")}
 
 
 @dataclass
