@@ -7,10 +7,68 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
 
 
 ROW_KINDS = ("reproduction", "check", "paper_arithmetic")
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A verdict on one number, with the text that states it.
+
+    Each chapter's ``reproduce`` module keeps its criteria in ``CRITERIA`` (row id -> Criterion)
+    and, in ``WRONG`` (row id -> (value, what gives it)), the value a wrong implementation would
+    give; ``tests/test_rows_can_fail.py`` proves every criterion rejects its wrong value.
+    """
+
+    text: str
+    test: Callable[[float], bool] = field(repr=False, compare=False)
+
+    def __call__(self, value) -> bool:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            return False
+        return bool(math.isfinite(v) and self.test(v))
+
+
+def within(paper: float, rel: float | None = None, abs_tol: float | None = None) -> Criterion:
+    """Two-sided: |ours - paper| <= rel * |paper| (or <= abs_tol)."""
+    if (rel is None) == (abs_tol is None):
+        raise ValueError("within: give exactly one of rel, abs_tol")
+    tol = rel * abs(paper) if rel is not None else abs_tol
+    text = (f"within ±{rel * 100:g} % of the paper's {paper:g}" if rel is not None
+            else f"within ±{abs_tol:g} of the paper's {paper:g}")
+    return Criterion(text, lambda v: abs(v - paper) <= tol)
+
+
+def between(lo: float, hi: float) -> Criterion:
+    """lo <= ours <= hi."""
+    return Criterion(f"between {lo:g} and {hi:g}", lambda v: lo <= v <= hi)
+
+
+def at_most(bound: float, what: str = "") -> Criterion:
+    """ours <= bound."""
+    return Criterion(f"<= {bound:g}{' ' + what if what else ''}", lambda v: v <= bound)
+
+
+def at_least(bound: float, what: str = "") -> Criterion:
+    """ours >= bound."""
+    return Criterion(f">= {bound:g}{' ' + what if what else ''}", lambda v: v >= bound)
+
+
+def equals(target: float) -> Criterion:
+    """ours == target (counts, e.g. 0 orders lost)."""
+    return Criterion(f"== {target:g}", lambda v: v == target)
+
+
+def make_row(id: str, kind: str, quantity: str, unit: str, paper: float | None, ours: float,
+             criterion: Criterion) -> "ReproRow":
+    """A row whose verdict is ``criterion(ours)`` and whose criterion text is the criterion's."""
+    return ReproRow(id=id, quantity=quantity, unit=unit, paper=paper, ours=float(ours),
+                    criterion=criterion.text, ok=criterion(ours), kind=kind)
 
 
 @dataclass
