@@ -147,3 +147,49 @@ def table(rows: list[dict], columns: list[str]) -> str:
     out = [line, "-" * len(line)]
     out += ["  ".join(f"{v:<{w}}" for v, w in zip(row, widths)) for row in cells]
     return "\n".join(out)
+
+
+def sig3(x) -> str:
+    """A number to 3 significant digits (what a results page prints: reproducible across runs)."""
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    x = float(x)
+    if x == 0 or not math.isfinite(x):
+        return f"{x:g}"
+    return f"{x:.3g}"
+
+
+def paper_table(rows, width: int = 88) -> str:
+    """The results pages' "paper vs ours" table, as plain text no wider than ``width``.
+
+    ``rows`` are ReproRow objects or their ``as_dict()`` dicts. Each row prints its id, kind,
+    the paper's value, ours (3 significant digits) and the verdict on one line; the criterion
+    follows, indented and wrapped to ``width``. A row outside its tolerance says ``NO``.
+    """
+    import textwrap
+
+    dicts = [r.as_dict() if hasattr(r, "as_dict") else dict(r) for r in rows]
+    kinds = {"reproduction": "repro", "check": "check", "paper_arithmetic": "arith"}
+    head = ("row", "kind", "paper", "ours", "unit", "ok")
+    cells = [(d["id"], kinds.get(d.get("kind", "reproduction"), d.get("kind", "")),
+              sig3(d.get("paper")), sig3(d.get("ours")), d.get("unit", "") or "",
+              "yes" if d.get("ok") else "NO") for d in dicts]
+    w = [max(len(h), *(len(c[i]) for c in cells)) if cells else len(h) for i, h in enumerate(head)]
+    fixed = sum(w[1:]) + 2 * (len(head) - 1)
+    w[0] = max(len(head[0]), min(w[0], width - fixed))
+
+    def line(c):
+        first = c[0] if len(c[0]) <= w[0] else c[0][: w[0] - 1] + "…"
+        return "  ".join([f"{first:<{w[0]}}", f"{c[1]:<{w[1]}}", f"{c[2]:>{w[2]}}",
+                          f"{c[3]:>{w[3]}}", f"{c[4]:<{w[4]}}", f"{c[5]:<{w[5]}}"]).rstrip()
+
+    out = [line(head), "-" * min(width, len(line(head)))]
+    for d, c in zip(dicts, cells):
+        out.append(line(c))
+        if len(d["id"]) > w[0]:
+            out.append("    id: " + d["id"])
+        out += textwrap.wrap(d.get("criterion", ""), width=width, initial_indent="    ",
+                             subsequent_indent="    ")
+    return "\n".join(out)
