@@ -10,11 +10,12 @@ STAMP  := $(VENV)/.installed-stamp
 export COURSE_BOOK := 1
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: help venv book test test-unit test-notebooks exercises constraints clean
+.PHONY: help venv book test test-unit test-notebooks exercises lab constraints clean
 
 help:
 	@echo "make book   build the executed HTML book into _build/html"
-	@echo "make test   run the whole suite (unit tests, exercise checks, every notebook under nbval)"
+	@echo "make test   run the whole suite (unit tests, exercise checks, every notebook under nbval, the built book in chromium)"
+	@echo "make lab    open the exercise notebooks in JupyterLab"
 
 venv: $(STAMP)
 
@@ -24,18 +25,29 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet --upgrade "pip<27"
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[dev]"
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (course)" >/dev/null
+	@# While the book is built or tested, figures record their smallest text (course_pkg.viz.figure_audit).
+	mkdir -p $(VENV)/etc/ipython
+	echo 'c.InteractiveShellApp.extensions = ["course_pkg.viz.figure_audit"]' > $(VENV)/etc/ipython/ipython_kernel_config.py
 	touch $(STAMP)
 
 book: $(STAMP)
 	$(BIN)/jupyter-book build . --warningiserror --keep-going
 	@echo "Open _build/html/index.html"
 
+# The browser test (tests/browser) opens the built book, so `test` builds it first (cached pages
+# are not run again). Without Debian's chromium that test is skipped, and this says so.
 test: $(STAMP)
 	$(BIN)/python -m course_pkg exercises check
+	$(BIN)/jupyter-book build . --warningiserror --keep-going
+	@command -v chromium >/dev/null 2>&1 || echo "NOTE: chromium is not installed, so the browser test of the book is SKIPPED (Debian: apt-get install chromium)"
 	$(BIN)/python -m pytest tests book solutions exercises --nbval-lax --nbval-current-env
 
 test-unit: $(STAMP)
 	$(BIN)/python -m pytest tests
+
+# Jupyter refuses to start as root unless told (containers, CI machines).
+lab: $(STAMP)
+	$(BIN)/jupyter lab exercises/ $$( [ "$$(id -u)" = 0 ] && echo --allow-root )
 
 exercises: $(STAMP)
 	$(BIN)/python -m course_pkg exercises build

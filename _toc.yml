@@ -58,3 +58,6 @@ parts:
           - file: book/restaurant/service
           - file: book/restaurant/results
           - file: book/restaurant/exercises
+  - caption: About this book
+    chapters:
+      - file: book/status

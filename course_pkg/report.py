@@ -161,7 +161,7 @@ def sig3(x) -> str:
     return f"{x:.3g}"
 
 
-def paper_table(rows, width: int = 88) -> str:
+def paper_table(rows, width: int = 80) -> str:
     """The results pages' "paper vs ours" table, as plain text no wider than ``width``.
 
     ``rows`` are ReproRow objects or their ``as_dict()`` dicts. Each row prints its id, kind,

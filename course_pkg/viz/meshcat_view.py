@@ -80,9 +80,23 @@ class Scene3D:
         self.vis = meshcat.Visualizer(window=self._window)
 
     # --- drawing helpers -------------------------------------------------------------------
-    def set_camera(self, eye) -> None:
-        """Place the camera at ``eye`` (m, world frame, z up), looking at the origin."""
-        dx, dy, dz = (float(v) for v in np.asarray(eye, dtype=float).reshape(3))
+    def set_camera(self, eye, target=(0.0, 0.0, 0.0)) -> None:
+        """Place the camera at ``eye`` looking at ``target`` (both m, world frame, z up).
+
+        The view orbits about ``target``: aim it at the middle of a tall robot so that its top
+        is not hidden under the viewer's control panel.
+        """
+        eye = np.asarray(eye, dtype=float).reshape(3)
+        target = np.asarray(target, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(eye)) and np.all(np.isfinite(target))):
+            raise ValueError("eye and target must be finite")
+        if np.allclose(eye, target):
+            raise ValueError("eye must differ from target")
+        # meshcat's camera orbits the origin of /Cameras/default; move that to the target.
+        pose = np.eye(4)
+        pose[:3, 3] = target
+        self.vis["/Cameras/default"].set_transform(pose)
+        dx, dy, dz = (float(v) for v in eye - target)
         # The camera sits in meshcat's y-up "rotated" frame: world (x, y, z) is (x, z, -y) there.
         self.vis["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])
 
