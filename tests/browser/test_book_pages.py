@@ -37,6 +37,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-
                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 VIEWPORT = {"width": 1280, "height": 900}
 MIN_TEXT_PX = 9.0
+MAX_PAGE_BYTES = 3 * 1024 * 1024  # HTML of one page, frames and 3D scenes included
 
 if CHROMIUM is None:
     pytest.skip("Debian's chromium is not installed: the browser test of the book is NOT run "
@@ -246,6 +247,10 @@ def test_page(page_file, book_url, browser):
         return r.continue_()
 
     page.route("**/*", route)
+    html_file = BUILD / f"{page_file}.html"
+    if html_file.is_file() and html_file.stat().st_size > MAX_PAGE_BYTES:
+        problems.append(f"page weighs {html_file.stat().st_size / 2**20:.2f} MB of HTML "
+                        f"(at most {MAX_PAGE_BYTES / 2**20:g} MB)")
     url = f"{book_url}/{page_file}.html"
     try:
         response = page.goto(url, wait_until="load", timeout=60_000)
