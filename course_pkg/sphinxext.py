@@ -54,11 +54,15 @@ def _stage_static(app) -> None:
     app.config.html_static_path = list(app.config.html_static_path) + [str(staged)]
 
 
-# Long inline code in the prose (a test's node id, a path) may break anywhere rather than run out of
-# the text column; code blocks keep the theme's horizontal scroll (code is never re-wrapped).
+# The page design for what does not fit the text column:
+# - long inline code in the prose (a test's node id, a path) may break anywhere;
+# - printed output wraps at the column (a reader never scrolls sideways to read a result; tables
+#   are printed narrow enough not to wrap, which the browser test checks);
+# - code blocks and code cells keep the theme's horizontal scroll (code is never re-wrapped).
 _COURSE_CSS = """code.docutils.literal, code.docutils.literal span.pre {
   white-space: normal; overflow-wrap: anywhere; word-break: break-word;
 }
+.cell_output pre { white-space: pre-wrap; overflow-wrap: anywhere; }
 """
 
 

@@ -53,7 +53,7 @@ def particle_animation(result, world: World, every: int = 1, fps: int = 8, size=
     cloud = ax.scatter([], [], s=2, color="tab:orange", label="particles")
     (truth,) = ax.plot([], [], "o", color="tab:blue", ms=4, label="true pose")
     title = ax.set_title("")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="upper right", fontsize=9)
     idx = np.searchsorted(result.time, times + 1e-9)
     idx = np.clip(idx, 0, len(result.time) - 1)
 

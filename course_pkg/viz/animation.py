@@ -33,7 +33,8 @@ def animation_html(fig, frame, frames: int, fps: float = 8.0, dpi: float | None 
     """HTML of ``frame(i)`` drawn on ``fig`` for i in range(``frames``) at ``fps``; closes ``fig``.
 
     The player has first / previous / play / next / last buttons and a slider; it shows the
-    figure at the page's width (never wider). ``dpi`` defaults to the figure's.
+    figure at the page's width (never wider). ``dpi`` defaults to 100, at which a figure 7 in wide
+    fills the book's text column and 9 pt text stays readable.
     """
     import matplotlib.pyplot as plt
 
@@ -43,7 +44,7 @@ def animation_html(fig, frame, frames: int, fps: float = 8.0, dpi: float | None 
     if frames > MAX_FRAMES:
         raise ValueError(f"frames must be at most {MAX_FRAMES} (every frame is inlined), got {frames}")
     fps = positive("fps", fps)
-    dpi = fig.dpi if dpi is None else positive("dpi", dpi)
+    dpi = 100.0 if dpi is None else positive("dpi", dpi)
     data = []
     for i in range(frames):
         frame(i)

@@ -107,6 +107,18 @@ _WIDTH_JS = """() => {
     if ((style.overflowX === 'auto' || style.overflowX === 'scroll') && e.scrollWidth > e.clientWidth + 1)
       out.push('scrolls sideways (' + e.scrollWidth + ' > ' + e.clientWidth + ' px): ' + label(e));
   }
+  // Output wraps at the column by design; a table (a line of dashes) must fit without wrapping.
+  const ctx = document.createElement('canvas').getContext('2d');
+  for (const pre of article.querySelectorAll('.cell_output pre')) {
+    const lines = pre.innerText.split('\n');
+    if (!lines.some(l => /^\s*-{10,}\s*$/.test(l))) continue;
+    const st = getComputedStyle(pre);
+    ctx.font = st.fontSize + ' ' + st.fontFamily;
+    const widest = Math.max(...lines.map(l => ctx.measureText(l).width));
+    const room = pre.clientWidth - parseFloat(st.paddingLeft) - parseFloat(st.paddingRight);
+    if (widest > room + 1) out.push('table wider than the column (' + Math.round(widest) + ' > ' +
+                                    Math.round(room) + ' px): ' + lines[0].slice(0, 60));
+  }
   return [...new Set(out)].slice(0, 20);
 }"""
 
