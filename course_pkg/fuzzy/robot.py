@@ -189,6 +189,7 @@ class I90Robot:
         self.wheel_speed = np.zeros(2)             # rim speeds (m/s): right, left
         self.travel = np.zeros(2)                  # odometer of each wheel from its encoder (m)
         self.speed = 0.0                           # forward speed over the last period, from the encoders (m/s)
+        self.encoder_speed = np.zeros(2)           # each wheel's rim speed over the last period, encoders (m/s)
         self._count_remainder = np.zeros(2)
         self.time = 0.0
         self.collided = False
@@ -233,6 +234,7 @@ class I90Robot:
         self._count_remainder = counts - whole
         rim = encoder_counts_to_speed(whole, p.control_period, p.wheel_diameter, p.encoder_counts_per_rev)
         self.travel += rim * p.control_period
+        self.encoder_speed = rim
         self.speed = float(rim.mean())
         return whole.astype(int)
 
@@ -258,3 +260,49 @@ class I90Robot:
         if noise:
             v = v + self.ir.voltage_noise_std * self.rng.standard_normal(len(v))
         return np.clip(v, 0.0, 3.0)
+
+
+def wheel_contact_turn_rate(v_right: float, v_left: float, wheel_base: float, mass: float = 5.0,
+                            size=(0.38, 0.43), axle_offset: float = 0.05, grip: float = 1.0,
+                            duration: float = 2.0, dt: float = 0.002) -> float:
+    """Turn rate (rad/s) of a rigid body in pymunk driven only through its two wheels' ground
+    contacts — the check on eq. (3) that does not use eq. (3).
+
+    The chassis (``mass`` kg, box ``size`` (2,) m) carries its right and left wheels at
+    (``axle_offset``, ∓``wheel_base``/2) in its frame: the axle need not pass through the centre
+    of mass. Each wheel's contact is a pymunk pivot joint to a kinematic "ground patch" that moves
+    at the wheel's rim speed along the chassis heading; the joint's force is capped at the
+    wheel's grip, ``grip`` · m g / 2 (N), so the contact can slip, as tyres do. Nothing here sets
+    the body's spin: pymunk's constraint solver finds the motion both contacts allow, and the
+    turn rate is measured from the body's angle over the second half of ``duration`` (s).
+    """
+    vr, vl = as_float("v_right", v_right), as_float("v_left", v_left)
+    b = positive("wheel_base", wheel_base)
+    m = positive("mass", mass)
+    w, l = (positive("size", s) for s in as_float_array("size", size, (2,)))
+    positive("grip", grip)
+    T = positive("duration", duration)
+    h = positive("dt", dt)
+    space = pymunk.Space()
+    body = pymunk.Body(m, pymunk.moment_for_box(m, (float(w), float(l))))
+    space.add(body, pymunk.Poly.create_box(body, (float(w), float(l))))
+    contacts = []
+    for rim, side in ((vr, -1.0), (vl, 1.0)):
+        anchor = (float(axle_offset), side * b / 2)
+        patch = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        patch.position = body.local_to_world(anchor)
+        joint = pymunk.PivotJoint(patch, body, (0, 0), anchor)
+        joint.max_bias, joint.max_force = 0.0, grip * m * 9.81 / 2
+        space.add(patch, joint)
+        contacts.append((patch, anchor, rim))
+    steps = int(round(T / h))
+    angles = []
+    for k in range(steps):
+        heading = (np.cos(body.angle), np.sin(body.angle))
+        for patch, anchor, rim in contacts:
+            patch.position = body.local_to_world(anchor)
+            patch.velocity = (rim * heading[0], rim * heading[1])
+        space.step(h)
+        angles.append(body.angle)
+    half = steps // 2
+    return float((angles[-1] - angles[half - 1]) / ((steps - half) * h))

@@ -19,6 +19,8 @@ Everything is vectorised over any number of (e, de) pairs.
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,7 +90,12 @@ class SugenoController:
             raise ValueError("outputs must be non-decreasing from NB to PB")
         if self.t_norm not in ("product", "min"):
             raise ValueError(f"t_norm must be 'product' or 'min', got {self.t_norm!r}")
-        rule_index_table(self.table)
+        idx = rule_index_table(self.table)
+        # plain-float copies for the scalar path (a frozen dataclass: set once, here)
+        ce, cd = self.centres
+        object.__setattr__(self, "_ce", tuple(float(x) for x in ce))
+        object.__setattr__(self, "_cd", tuple(float(x) for x in cd))
+        object.__setattr__(self, "_z", tuple(tuple(float(z[k]) for k in row) for row in idx))
 
     @property
     def centres(self) -> tuple[np.ndarray, np.ndarray]:
@@ -110,7 +117,31 @@ class SugenoController:
         return np.minimum(md[..., :, None], me[..., None, :])
 
     def __call__(self, e, de):
-        """V (V) for error ``e`` (m) and rate ``de`` (m/s), any broadcastable shapes."""
+        """V (V) for error ``e`` (m) and rate ``de`` (m/s), any broadcastable shapes: a float for
+        two scalars (:meth:`scalar`), else an array (:meth:`batch`)."""
+        if isinstance(e, (int, float)) and isinstance(de, (int, float)):
+            return self.scalar(e, de)
+        return self.batch(e, de)
+
+    def scalar(self, e: float, de: float) -> float:
+        """One evaluation in plain Python, the same inference as :meth:`batch`: only the (at most)
+        2 × 2 rules around (e, de) fire, so V = Σ w z / Σ w over those four (with the product,
+        Σ w = 1 and V is the bilinear interpolation of Table II)."""
+        e, de = float(e), float(de)
+        if not (math.isfinite(e) and math.isfinite(de)):
+            raise ValueError("e and de must be finite")
+        i, te = _locate(e, self._ce)
+        j, td = _locate(de, self._cd)
+        z0, z1 = self._z[j], self._z[j + 1]
+        if self.t_norm == "product":
+            return ((1.0 - td) * ((1.0 - te) * z0[i] + te * z0[i + 1])
+                    + td * ((1.0 - te) * z1[i] + te * z1[i + 1]))
+        w00, w01 = min(1.0 - td, 1.0 - te), min(1.0 - td, te)
+        w10, w11 = min(td, 1.0 - te), min(td, te)
+        return (w00 * z0[i] + w01 * z0[i + 1] + w10 * z1[i] + w11 * z1[i + 1]) / (w00 + w01 + w10 + w11)
+
+    def batch(self, e, de):
+        """V (V), vectorised over any broadcastable shapes of ``e`` (m) and ``de`` (m/s)."""
         e, de = np.broadcast_arrays(np.asarray(e, dtype=float), np.asarray(de, dtype=float))
         w = self.firing_strengths(e, de)
         z = np.asarray(self.outputs, dtype=float)[rule_index_table(self.table)]   # (5, 5)
@@ -118,6 +149,13 @@ class SugenoController:
         den = np.sum(w, axis=(-2, -1))
         out = num / den                                # den > 0: the sets cover every input
         return float(out) if out.ndim == 0 else out
+
+
+def _locate(x: float, c: tuple) -> tuple[int, float]:
+    """(k, t): x (clipped to the centres' span) lies a fraction t of the way from c[k] to c[k+1]."""
+    x = min(max(x, c[0]), c[-1])
+    k = min(max(bisect_right(c, x) - 1, 0), len(c) - 2)
+    return k, (x - c[k]) / (c[k + 1] - c[k])
 
 
 def control_surface(controller: SugenoController, n: int = 41) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
