@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from course_pkg.fuzzy.robot import (I90Robot, Infrared, RobotParams, Ultrasonic, encoder_counts_to_speed,
-                                    kinematics_step, motor_speed_target)
+                                    kinematics_step, motor_speed_target,
+                                    wheel_contact_turn_rate)
 from course_pkg.planar import static_space
 
 IDEAL = dict(motor_dead_band=0.0, motor_gain_mismatch=0.0, wheel_speed_noise_std=0.0)
@@ -33,29 +34,41 @@ def test_kinematics_vectorised_and_bad_input():
         kinematics_step([0.0, 0.0, 0.0], 0.1, 0.1, -0.1, 0.36)
 
 
-def test_eq3_divides_by_the_wheel_base():
-    """The pymunk robot, driven at fixed rim speeds, turns at (V_R − V_L)/b: eq. (3) with b, as the
-    text defines it (the printed ``h`` read as b/2 or 2b would be off by a factor of two)."""
+@pytest.mark.parametrize("v_right,v_left", [(0.5, 0.3), (0.2, -0.2), (0.1, 0.6)])
+def test_eq3_divides_by_the_wheel_base(v_right, v_left):
+    """Erratum of eq. (3): pymunk's rigid body, driven only through its two wheel contacts (b
+    apart, the axle off the centre of mass), turns at Δt (V_R − V_L)/b per step — eq. (3) with
+    b. The printed ``h``, read as the robot's 30 cm height, misses by 20 %."""
+    p = RobotParams.from_model()
+    measured = wheel_contact_turn_rate(v_right, v_left, p.wheel_base, p.mass, (p.length, p.width))
+    with_b = kinematics_step([0.0, 0.0, 0.0], v_right, v_left, 1.0, p.wheel_base)[2]
+    with_h = kinematics_step([0.0, 0.0, 0.0], v_right, v_left, 1.0, 0.30)[2]
+    assert measured == pytest.approx(with_b, rel=0.01)
+    assert abs(measured - with_h) > 0.1 * abs(measured)
+
+
+def test_wheel_contacts_slip_when_grip_is_short():
+    """The contacts are forces, not a formula: with almost no grip the body cannot follow the
+    wheels, and the turn rate falls far short of eq. (3)."""
+    p = RobotParams.from_model()
+    slipping = wheel_contact_turn_rate(0.6, -0.6, p.wheel_base, grip=1e-3, duration=1.0)
+    assert abs(slipping) < 0.5 * abs(kinematics_step([0, 0, 0], 0.6, -0.6, 1.0, p.wheel_base)[2])
+    with pytest.raises(ValueError, match="wheel_base"):
+        wheel_contact_turn_rate(0.1, 0.2, 0.0)
+
+
+def test_i90_turns_as_eq3_says():
+    """The chapter's robot (its drive sets the spin from the rims) agrees with eq. (3) too."""
     params = RobotParams.from_model(**IDEAL)
     robot = I90Robot(_open_space(), (0.0, 0.0, 0.0), params, np.random.default_rng(0))
-    u_r, u_l = 9.0, 5.0
-    target = motor_speed_target([u_r, u_l], params)
-    for _ in range(30):                     # 3 s: the motors settle in well under a second
-        robot.step(u_r, u_l)
-    v = robot.wheel_speed
-    assert np.allclose(v, target, rtol=1e-3)
-    pose, dt = robot.pose, params.control_period
-    # integrate eqs. (1)-(5) over the next 2 s from the simulator's pose, at the settled speeds
-    k = pose.copy()
+    for _ in range(30):
+        robot.step(9.0, 5.0)
+    v = robot.wheel_speed.copy()
+    th0 = robot.pose[2]
     for _ in range(20):
-        robot.step(u_r, u_l)
-        k = kinematics_step(k, v[0], v[1], dt, params.wheel_base)
-    dtheta_sim = np.unwrap([pose[2], robot.pose[2]])[1] - pose[2]
-    assert abs(dtheta_sim - (k[2] - pose[2])) < 0.01 * abs(dtheta_sim)
-    # the body follows the wheels through joints of finite force: it trails by about a sub-step
-    assert np.hypot(*(robot.pose[:2] - k[:2])) < 0.03
-    for wrong in (params.wheel_base / 2, 2 * params.wheel_base):
-        assert abs(dtheta_sim - 2.0 * dt * 20 * (v[0] - v[1]) / (2 * wrong)) > 0.3 * abs(dtheta_sim)
+        robot.step(9.0, 5.0)
+    dtheta = np.unwrap([th0, robot.pose[2]])[1] - th0
+    assert dtheta == pytest.approx(2.0 * (v[0] - v[1]) / params.wheel_base, rel=0.01)
 
 
 def test_motor_dead_band_saturation_and_mismatch():

@@ -95,3 +95,34 @@ def test_nan_input_raises():
 def test_memberships_reject_nan_x():
     with pytest.raises(ValueError, match="x"):
         triangle_memberships(np.nan, [-1.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("t_norm", ["product", "min"])
+def test_scalar_path_equals_batch_and_simpful(t_norm):
+    """The scalar fast path (plain floats, only the 2 × 2 rules that fire) is the same inference
+    as the vectorised batch path and as simpful's, inside, between and beyond the set centres."""
+    ctl = SugenoController(e_range=0.2, de_range=0.4, t_norm=t_norm)
+    rng = np.random.default_rng(2)
+    ce, cd = ctl.centres
+    pts = [(float(a), float(b)) for a, b in zip(rng.uniform(-1.3, 1.3, 150) * ctl.e_range,
+                                                rng.uniform(-1.3, 1.3, 150) * ctl.de_range)]
+    pts += [(float(a), float(b)) for a in ce for b in cd]            # exactly on the centres
+    pts += [(-9.0, 9.0), (9.0, -9.0), (0.0, 0.0)]                     # far beyond the shoulders
+    e, de = (np.array(x) for x in zip(*pts))
+    scalar = np.array([ctl.scalar(a, b) for a, b in pts])
+    assert all(isinstance(ctl(a, b), float) for a, b in pts[:5])
+    assert np.allclose([ctl(a, b) for a, b in pts], scalar, rtol=0, atol=0)   # __call__ takes the fast path
+    assert np.max(np.abs(scalar - ctl.batch(e, de))) < 1e-12
+    with contextlib.redirect_stdout(io.StringIO()):
+        fs = simpful_system(ctl)
+        theirs = []
+        for a, b in pts:
+            fs.set_variable("e", a)
+            fs.set_variable("de", b)
+            theirs.append(fs.Sugeno_inference(["V"])["V"])
+    assert np.max(np.abs(scalar - np.array(theirs))) < 1e-9
+
+
+def test_scalar_path_rejects_nan():
+    with pytest.raises(ValueError, match="e and de"):
+        SugenoController().scalar(0.0, float("nan"))
