@@ -20,6 +20,13 @@ of rate); both output a voltage; both run at T = 0.1 s (the I90 streams its sens
   (a second controller of the same kind, scaled to the steering job). Tracking error: the RMS of
   the true y over the run (cm). The motors' 4 % left/right mismatch is the disturbance.
 
+The paper's PID (:func:`paper_pid`) is two wheel-speed loops (section III.B: the PIDs "control the
+velocity"): a target run sets both wheels' reference by the outer distance law
+:func:`target_speed_reference`, a line run sets v_0 ± Δv by the outer path law
+:func:`line_speed_references`; both laws' gains follow from the speed loop (:func:`outer_gains`).
+The position-to-voltage reading of the same gains is kind "pid_position"; "pid_tuned" is a
+position-to-voltage PID with anti-windup tuned on held-out seeds (:func:`tune_pid`).
+
 Control energy is Σ (u_R² + u_L²) T (V² s), the paper's "consume more control energy".
 """
 
@@ -199,7 +206,8 @@ def run_target(case: str, law, seed: int = 0, duration: float = 12.0, params: Ro
     for k in range(steps):
         e = d_star - robot.ultrasonic("front")
         if speed_loops:
-            # the speed integrators equalise the wheels' travel: no balance term needed
+            # the paper's two speed loops, nothing more: no balance term (the integrators hold
+            # the wheels' speeds equal, not their travel)
             ur, ul = law.voltages(target_speed_reference(e, outer), robot.encoder_speed)
         else:
             u = law(e, robot.speed)
