@@ -16,7 +16,7 @@ collisions. For TABLE in table3 (the straight line), table4, table5, table6 (tar
 * ``montecarlo.TABLE.KIND.collided_seeds`` (check), KIND fuzzy, pid, pid_tuned — in how many of
   the Monte Carlo seeds (20; quick: 5) the robot touches the object or the wall; criterion 0.
 * ``eq3.turn_rate_ratio`` (check) — the turn rate pymunk finds for a body driven only through its
-  two wheel contacts, over eq. (3)'s with b; within 2 % of 1 (``h`` = the 30 cm height: 1.2).
+  two wheel contacts, over eq. (3)'s with b; within 2 % of 1 (``h`` = the 30 cm height: 0.83).
 * ``anticollision.*`` (check) — section IV.C over 10 seeds (quick: 3), see
   :func:`anticollision_rows`.
 
@@ -35,6 +35,7 @@ from course_pkg.fuzzy.anticollision import AvoidanceController, goal_seeking_rul
 from course_pkg.fuzzy.experiments import (LINE, QUICK_TUNING_GRID, TARGET_CASES, TUNING_GRID, TUNING_SEEDS,
                                           make_law, run_job, tune_pid)
 from course_pkg.fuzzy.robot import RobotParams, kinematics_step, wheel_contact_turn_rate
+from course_pkg.progress import progress
 from course_pkg.report import Criterion, ReproRow, between, equals, make_row, within
 
 FULL_SEEDS = 20
@@ -97,7 +98,7 @@ WRONG = {
     "table4.pid.tracking_error_cm": (19.9, _POSITION_READING + ": hits the object"),
     "table5.pid.tracking_error_cm": (32.8, _POSITION_READING + ": overshoots 1.4 m"),
     "table6.pid.tracking_error_cm": (0.0, "the error scored on the ranger's target reading, not the true pose"),
-    "eq3.turn_rate_ratio": (0.36 / HEIGHT, "eq. (3) as printed, h read as the robot's 30 cm height"),
+    "eq3.turn_rate_ratio": (HEIGHT / 0.36, "eq. (3) as printed, h read as the robot's 30 cm height"),
     "anticollision.reached_goal_fraction": (0.0, "the IR rules removed (goal seeking only)"),
     "anticollision.min_clearance": (0.0, "a run that touches the L"),
     "anticollision.goal_seeking_collides": (0.0, "the L out of the goal-seeking robot's way"),
@@ -126,19 +127,24 @@ def _one(args):
     job, case = TABLES[table]
     law = make_law(kind, job, **(gains or {}))
     r = run_job(job, law, seed, case)
+    # distance of the front bumper from the target *point* (x and y); the rows use the error
+    # along the axis (experiments' definition); this is shown beside it, never scored
+    dist = (float(np.hypot(r.extra["final_front"][0] - TARGET_CASES[case]["target"], r.extra["final_front"][1]))
+            if job == "target" else r.tracking_error)
     return {"error_cm": 100 * r.tracking_error, "overshoot_cm": 100 * r.overshoot, "collided": bool(r.collided),
-            "energy": r.energy}
+            "energy": r.energy, "distance_cm": 100 * dist}
 
 
 def study(quick: bool = False, *, seeds: int | None = None, gains: dict | None = None,
-          executor=None) -> dict:
+          executor=None, show_progress: bool = False) -> dict:
     """Every run behind the rows: ``{"gains", "nominal", "montecarlo", "seeds", "eq3"}``.
 
     ``gains`` ({"target": {...}, "line": {...}}) skips the tuning (tests); otherwise the PID is
     tuned on :data:`TUNING_SEEDS` (quick: the first, on the small grid). ``nominal[table][kind]``
     and ``montecarlo[table][kind]`` (lists over seeds 0..N−1) hold error_cm, overshoot_cm,
-    collided, energy; ``nominal`` also has kind "pid_position". ``executor`` spreads the work;
-    without one, the full run makes a process pool of every core.
+    collided, energy, distance_cm; ``nominal`` also has kind "pid_position". ``executor``
+    spreads the work; without one, the full run makes a process pool of every core.
+    ``show_progress``: a progress bar over the runs (in-process runs only).
     """
     n = seeds if seeds is not None else (QUICK_SEEDS if quick else FULL_SEEDS)
     own = None
@@ -153,7 +159,10 @@ def study(quick: bool = False, *, seeds: int | None = None, gains: dict | None =
                  for t in TABLES for k in MC_KINDS + ("pid_position",)]
         tasks += [(t, k, s, gains[TABLES[t][0]] if k == "pid_tuned" else None)
                   for t in TABLES for k in MC_KINDS for s in range(1, n)]
-        results = list(executor.map(_one, tasks)) if executor is not None else [_one(a) for a in tasks]
+        if executor is not None:
+            results = list(executor.map(_one, tasks))
+        else:
+            results = [_one(a) for a in progress(tasks, desc="fuzzy runs", disable=not show_progress)]
     finally:
         if own is not None:
             own.shutdown()
@@ -212,8 +221,8 @@ def reproduce(quick: bool = False, *, seeds: int | None = None, gains: dict | No
 
 def summary(st: dict) -> list[dict]:
     """The Monte Carlo table: per table and controller, the median and 95th percentile of the
-    tracking error (cm), the 95th percentile of the overshoot (cm), the collided seeds and the
-    median energy (V² s)."""
+    tracking error (cm), the 95th percentiles of the overshoot and of the distance from the target
+    point (cm), the collided seeds and the median energy (V² s)."""
     out = []
     for t in TABLES:
         for k in MC_KINDS:
@@ -222,6 +231,7 @@ def summary(st: dict) -> list[dict]:
             out.append({"table": t, "controller": k, "error_median_cm": float(np.median(err)),
                         "error_p95_cm": float(np.percentile(err, 95)),
                         "overshoot_p95_cm": float(np.percentile([r["overshoot_cm"] for r in runs], 95)),
+                        "distance_p95_cm": float(np.percentile([r["distance_cm"] for r in runs], 95)),
                         "collided": int(sum(r["collided"] for r in runs)),
                         "energy_median": float(np.median([r["energy"] for r in runs]))})
     return out
