@@ -35,8 +35,9 @@ def load_params(name: str = "fuzzy_robot.json") -> dict:
 
 
 def kinematics_step(pose, v_right, v_left, dt: float, wheel_base: float) -> np.ndarray:
-    """One step of eqs. (1)-(5): pose [x, y, θ] (m, rad) (3,) or (M, 3) after ``dt`` (s) at rim
-    speeds ``v_right``, ``v_left`` (m/s, scalars or (M,)); ``wheel_base`` b (m)."""
+    """One step of eqs. (1)-(5): pose [x, y, θ] (m, rad), (3,) or (M, 3),
+    after ``dt`` (s) at rim speeds ``v_right``, ``v_left`` (m/s, scalars or
+    (M,)); ``wheel_base`` b (m)."""
     p = as_float_array("pose", pose)
     if p.ndim not in (1, 2) or p.shape[-1:] != (3,):
         raise ValueError(f"pose must have shape (3,) or (M, 3), got {p.shape}")
