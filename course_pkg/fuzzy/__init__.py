@@ -9,9 +9,9 @@ eqs. 1-5, motors, encoders, ultrasonic and infrared rangers), :mod:`~course_pkg.
 ``reproduce``, ``bench``, ``exercises``.
 """
 
-from course_pkg.fuzzy.pid import PAPER_GAINS, PID
+from course_pkg.fuzzy.pid import PAPER_GAINS, PID, SpeedLoopPID
 from course_pkg.fuzzy.robot import I90Robot, Infrared, RobotParams, Ultrasonic, kinematics_step
 from course_pkg.fuzzy.sugeno import TABLE_II, TERMS, SugenoController, triangle_memberships
 
-__all__ = ["PAPER_GAINS", "PID", "I90Robot", "Infrared", "RobotParams", "Ultrasonic", "kinematics_step",
+__all__ = ["PAPER_GAINS", "PID", "SpeedLoopPID", "I90Robot", "Infrared", "RobotParams", "Ultrasonic", "kinematics_step",
            "TABLE_II", "TERMS", "SugenoController", "triangle_memberships"]
