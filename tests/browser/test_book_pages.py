@@ -90,7 +90,7 @@ _PROSE_JS = """() => {
 # Elements that stick out of the text column, or scroll sideways where scrolling was not chosen.
 # Code (input cells and code blocks in the prose) keeps the theme's horizontal scroll, a design
 # choice: code must not be re-wrapped. Outputs, tables, figures and prose must fit.
-_WIDTH_JS = """() => {
+_WIDTH_JS = r"""() => {
   const article = document.querySelector('article.bd-article') || document.querySelector('article');
   if (!article) return ['no article element'];
   const right = article.getBoundingClientRect().right + 1;
