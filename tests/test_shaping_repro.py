@@ -9,7 +9,8 @@ from course_pkg.shaping import exercises, reproduce
 FIXED_IDS = ["table3.delay.joint1", "table3.delay.joint2", "table3.delay.joint3",
              "table5.delay_mmr_is.joint1", "table5.delay_mmr_is.joint2", "table5.delay_mmr_is.joint3",
              "table4.delay_ace.joint1", "table4.delay_ace.joint2", "table4.delay_ace.joint3",
-             "sim.link_peak_unshaped_rad", "sim.link_peak_shaped_rad",
+             "claim.delay_reduction_min_pct", "claim.table5_reduction_min_pct",
+             "sim.link_peak_unshaped_rad", "sim.link_peak_shaped_over_unshaped", "sim.link_peak_ace_over_unshaped",
              "modal.freq_rel_error_max", "modal.damping_rel_error_max"]
 
 
@@ -24,10 +25,24 @@ def test_reproduce_has_the_fixed_row_ids(rows):
         assert isinstance(rows[i].ours, float) and np.isfinite(rows[i].ours)
 
 
+def test_reproduce_has_exactly_the_fixed_ids_in_order(rows):
+    assert list(rows) == FIXED_IDS
+
+
 def test_reproduce_verdicts(rows):
-    bad = [r.id for r in rows.values() if not r.ok]
-    assert not bad, bad
-    assert rows["sim.link_peak_shaped_rad"].ours < 0.2 * rows["sim.link_peak_unshaped_rad"].ours
+    # Table IV: with T = t_n (eq. 24's own definition) joint 2 reproduces, joints 1 and 3 miss by
+    # 0.1 s; MMR-IS-ACE leaves about half the unshaped vibration. Both are shown, not hidden.
+    expected_misses = {"table4.delay_ace.joint1", "table4.delay_ace.joint3", "sim.link_peak_ace_over_unshaped"}
+    bad = {r.id for r in rows.values() if not r.ok}
+    assert bad == expected_misses, bad
+    assert rows["sim.link_peak_shaped_over_unshaped"].ours < 0.1
+
+
+def test_table4_has_no_common_command_duration():
+    found = reproduce.table4_search()
+    assert all(r["common"] is None for r in found.values())
+    # each joint alone has a T that gives its delay: the misses are between joints, not within one
+    assert all(all(iv is not None for iv in r["per_joint"]) for r in found.values())
 
 
 def test_exercise_references_pass_and_cases_cover_edges():
