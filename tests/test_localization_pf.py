@@ -132,3 +132,17 @@ def test_route_survives_blind_scans(monkeypatch):
     r = run_route("stratified", seed=0, max_time=5.0)
     assert r.corrections == 0 and r.fallbacks > 10 and len(r.time) == 100
     assert np.all(np.isfinite(r.estimate))
+
+
+def test_particle_weights_exercise_teaches_the_corrected_weight():
+    """The exercise's reference is eq. (9) corrected: the printed ρ-only weight fails its check."""
+    from course_pkg.localization.features import particle_weights
+    ex = {e.id: e for e in exercises.EXERCISES}["localization.particle_weights"]
+
+    def rho_only(lines_obs, lines_pred, range_var, angle_var):
+        obs, pred = np.asarray(lines_obs, float), np.asarray(lines_pred, float)
+        if angle_var <= 0:
+            raise ValueError("angle_var must be positive")
+        return particle_weights(obs[:, 0], pred[:, :, 0].reshape(len(pred), len(obs)), range_var)
+    res = run_checks(ex, rho_only, seed=123)
+    assert res.status == "failed" and "only α tells them apart" in res.message

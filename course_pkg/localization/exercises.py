@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
-from course_pkg.localization.features import abd_labels, abd_threshold, fit_line, iepf_split, particle_weights
+from course_pkg.localization.features import abd_labels, abd_threshold, fit_line, iepf_split, particle_weights_rho_alpha
 from course_pkg.localization.resampling import residual_counts, rsr_counts, systematic_counts
 
 DA = np.radians(1.0)      # the chapter scanner's beam spacing
@@ -139,19 +139,33 @@ def _weight_cases(rng, with_u: str):
 
 
 def _particle_weight_cases(rng):
+    """Lines [ρ, α]: the corrected eq. (9) of the chapter weighs Δα as well as Δρ."""
+    R_RHO, R_ALPHA = 0.0025, 0.0025
+    one = np.array([[2.0, 0.5]])
     cases = [
-        Case((np.array([2.0]), np.array([[2.0], [2.0], [2.0]]), 0.01), "edge: identical particles weigh alike"),
-        Case((np.array([2.0, 1.0]), np.array([[2.0, 1.0], [2.3, 1.0], [2.0, 0.5]]), 0.0025), "two lines, three particles"),
-        Case((np.array([1.0]), np.array([[1.0], [9.0]]), 0.0025), "edge: one far particle underflows, must not give NaN"),
-        Case((np.zeros(0), np.zeros((4, 0)), 0.01), "edge: no matched line: uniform weights"),
-        Case((np.array([1.0]), np.array([[1.0]]), 0.0), "bad input: R = 0 must raise ValueError"),
-        Case((np.array([1.0, 2.0]), np.array([[1.0, 2.0, 3.0]]), 0.01), "bad input: shapes that do not match"),
+        Case((one, np.array([[[2.0, 0.5]], [[2.0, 0.5]], [[2.0, 0.5]]]), 0.01, 0.01),
+             "edge: identical particles weigh alike"),
+        Case((np.array([[2.0, 0.5], [1.0, -1.0]]),
+              np.array([[[2.0, 0.5], [1.0, -1.0]], [[2.3, 0.5], [1.0, -1.0]], [[2.0, 0.5], [0.5, -1.0]]]),
+              R_RHO, R_ALPHA), "two lines, three particles, same headings"),
+        Case((one, np.array([[[2.0, 0.5]], [[2.0, 0.6]], [[2.0, 0.3]]]), R_RHO, R_ALPHA),
+             "same ρ, headings off by 0.1 and 0.2 rad: only α tells them apart"),
+        Case((np.array([[2.0, 3.1]]), np.array([[[2.0, -3.1]], [[2.0, 2.9]]]), R_RHO, R_ALPHA),
+             "edge: α near ±π: the difference must be wrapped"),
+        Case((one, np.array([[[1.0, 0.5]], [[9.0, 0.5]]]), R_RHO, R_ALPHA),
+             "edge: one far particle underflows, must not give NaN"),
+        Case((np.zeros((0, 2)), np.zeros((4, 0, 2)), 0.01, 0.01), "edge: no matched line: uniform weights"),
+        Case((one, np.array([[[2.0, 0.5]]]), 0.0, 0.01), "bad input: range_var = 0 must raise ValueError"),
+        Case((one, np.array([[[2.0, 0.5]]]), 0.01, -1.0), "bad input: angle_var < 0 must raise ValueError"),
+        Case((np.array([[1.0, 0.0], [2.0, 1.0]]), np.array([[[1.0, 0.0], [2.0, 1.0], [3.0, 0.0]]]), 0.01, 0.01),
+             "bad input: shapes that do not match"),
     ]
     for _ in range(5):
         k, m = int(rng.integers(1, 6)), int(rng.integers(2, 30))
-        obs = rng.uniform(0.3, 8, size=k)
-        pred = obs + rng.normal(0, 0.1, size=(m, k))
-        cases.append(Case((obs, pred, float(rng.uniform(0.001, 0.02))), "random lines and particles"))
+        obs = np.column_stack([rng.uniform(0.3, 8, size=k), rng.uniform(-np.pi, np.pi, size=k)])
+        pred = obs[None] + np.stack([rng.normal(0, 0.1, size=(m, k)), rng.normal(0, 0.1, size=(m, k))], axis=-1)
+        cases.append(Case((obs, pred, float(rng.uniform(0.001, 0.02)), float(rng.uniform(0.001, 0.02))),
+                          "random lines and particles"))
     return cases
 
 
@@ -176,9 +190,9 @@ EXERCISES = [
     Exercise(id="localization.rsr_resampling", function="rsr_counts", reference=rsr_counts,
              make_cases=lambda rng: _weight_cases(rng, "scalar"), points=2.0,
              summary="offspring counts of residual-systematic resampling (Bolić's one-pass loop)"),
-    Exercise(id="localization.particle_weights", function="particle_weights", reference=particle_weights,
+    Exercise(id="localization.particle_weights", function="particle_weights", reference=particle_weights_rho_alpha,
              make_cases=_particle_weight_cases, points=1.0,
-             summary="eq. (9): normalised Gaussian particle weights from matched lines"),
+             summary="eq. (9) corrected: normalised Gaussian particle weights from matched lines, ρ and α"),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.

@@ -316,6 +316,29 @@ def particle_weights(rho_obs, rho_pred, R) -> np.ndarray:
     return w / w.sum()
 
 
+def particle_weights_rho_alpha(lines_obs, lines_pred, range_var, angle_var) -> np.ndarray:
+    """Normalised weights (M,) of M particles from K matched lines: eq. (9) corrected, with α.
+
+    ``lines_obs`` (K, 2) the measured lines [ρ_R^k (m), α_R^k (rad)]; ``lines_pred`` (M, K, 2) the
+    matched map line seen from each particle, [ρ_p^{m,k}, α_p^{m,k}]; ``range_var`` R_ρ (m²) and
+    ``angle_var`` R_α (rad²) the measurement variances. ω_m ∝ Π_k N(Δρ; 0, R_ρ) N(Δα; 0, R_α), with
+    Δα wrapped to (−π, π], computed in logs so that many lines do not underflow (the weighting of
+    :func:`match_log_likelihood`). With K = 0 every particle weighs 1/M. The printed eq. (9) keeps
+    only the ρ factor (:func:`particle_weights`), which a particle's heading does not change.
+    """
+    obs = as_float_array("lines_obs", lines_obs, (None, 2))
+    pred = as_float_array("lines_pred", lines_pred, (None, len(obs), 2))
+    Rr = positive("range_var", range_var)
+    Ra = positive("angle_var", angle_var)
+    if len(pred) == 0:
+        raise ValueError("lines_pred must hold at least one particle (shape (M, K, 2) with M >= 1)")
+    d_rho = obs[None, :, 0] - pred[:, :, 0]
+    d_alpha = wrap_angle(obs[None, :, 1] - pred[:, :, 1])
+    logw = -0.5 * (np.sum(d_rho ** 2, axis=1) / Rr + np.sum(d_alpha ** 2, axis=1) / Ra)
+    w = np.exp(logw - logw.max())
+    return w / w.sum()
+
+
 def map_seen_from(particles, map_polar) -> tuple[np.ndarray, np.ndarray]:
     """The map lines [ρ_j, α_j] (L, 2, world frame) as particle m would see them: (ρ_p, α_p), (M, L).
 
