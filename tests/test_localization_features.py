@@ -202,9 +202,14 @@ def test_segments_to_polar():
 
 
 def test_erratum_table2_arithmetic():
-    """Erratum (Table II): 7938 LEs are *used* out of the device's 15,408 (header and totals swapped)."""
-    hardware = 191 + 218 + 1456
-    assert hardware == 1865 and hardware + 6073 == 7938
-    assert round(100 * hardware / 15408, 1) == 12.1 and round(100 * 6073 / 15408, 1) == 39.4
-    assert round(100 * 7938 / 15408, 1) == 51.5
-    assert round(100 * 7938 / 7938, 1) != 51.5                 # the header's 7938 cannot be the capacity
+    """Erratum (Table II): 7938 LEs are *used* out of the device's 15,408 (header and totals swapped).
+    The rows ``table2.*`` sum the paper's printed parts; the header's reading fails their criteria."""
+    from course_pkg.localization import reproduce as R
+    used, pct = R.table2_usage()
+    assert used == R.PAPER_TABLE2_TOTAL and round(pct, 1) == R.PAPER_TABLE2_PCT
+    hardware = sum(R.PAPER_TABLE2_HARDWARE.values())
+    assert round(100 * hardware / R.DEVICE_LES, 1) == 12.1 and round(100 * R.PAPER_TABLE2_SOFTWARE / R.DEVICE_LES, 1) == 39.4
+    header_reading = 100 * used / R.PAPER_TABLE2_TOTAL            # the header's 7938 as the capacity
+    assert not R.CRITERIA["table2.used_pct"](header_reading)
+    rows = {r.id: r for r in R.table2_rows()}
+    assert rows["table2.used_les"].ok and rows["table2.used_pct"].ok

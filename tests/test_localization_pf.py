@@ -87,11 +87,17 @@ def test_reproduce_rows_have_the_fixed_ids():
     ids = [r.id for r in rows]
     want = [f"table1.{m}.{q}" for m in METHODS for q in ("x_error", "y_error", "theta_error_deg")]
     want += [f"montecarlo.{m}.position_error_p95" for m in METHODS] + ["odometry_only.position_error"]
+    want += ["routes.unfinished", "table2.used_les", "table2.used_pct"]
     assert ids == want
     for r in rows:
         assert np.isfinite(r.ours) and isinstance(r.ok, bool)
-    assert rows[0].paper == 0.09 and rows[-1].paper is None
-    assert not any(r.ok for r in rows[:15])                      # 4 s of route: nobody is back home
+    assert rows[0].paper == 0.09 and rows[-4].paper is None
+    by = {r.id: r for r in rows}
+    # 4 s of route: nobody is back home, and the rows say so
+    assert by["routes.unfinished"].ours == 5 and not by["routes.unfinished"].ok
+    assert not any(by[f"table1.{m}.x_error"].ok for m in METHODS)
+    assert not any(by[f"montecarlo.{m}.position_error_p95"].ok for m in METHODS)
+    assert by["table2.used_les"].ours == 7938 and by["table2.used_pct"].kind == "paper_arithmetic"
 
 
 def test_bench_rows_have_the_fixed_ids(monkeypatch):

@@ -7,6 +7,14 @@
   ≥ 20 seeds per scheme (quick: 2); criterion 0.1 m.
 * ``odometry_only.position_error``: the median return position error when dead reckoning alone
   steers the robot, same seeds; criterion: above 0.1 m (odometry alone does not meet the bound).
+* ``routes.unfinished``: how many filter drives did not get back in time (a drive that does not
+  finish has no return pose; its rows report the error where it stopped).
+* ``table2.used_les``, ``table2.used_pct``: Table II's logic-element count summed from the paper's
+  printed parts, and its share of the EP3C16's 15,408 LEs (``paper_arithmetic``: the erratum).
+
+Every row is ``make_row(id, kind, ..., CRITERIA[id])``; the Table I and Monte Carlo rows are
+``check`` rows against the paper's bound (a simulated floor cannot reproduce one lab run's numbers;
+the results page says why). A drive that does not finish reports the error where it stopped.
 """
 
 from __future__ import annotations
@@ -18,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from course_pkg.localization.resampling import METHODS
-from course_pkg.report import ReproRow
+from course_pkg.report import Criterion, ReproRow, at_most, equals, make_row, within
 
 #: Table I of the paper (experiments): |x| (m), |y| (m), |θ| (deg) of the return pose.
 PAPER_TABLE1 = {"multinomial": (0.09, 0.03, 4.1), "stratified": (0.11, 0.01, 4.6),
@@ -28,6 +36,28 @@ BOUND_POSITION = 0.1
 BOUND_HEADING_DEG = 5.0
 FULL_SEEDS = 20
 QUICK_SEEDS = 2
+#: Table II of the paper: logic elements of the hardware blocks and of the software (Nios II).
+PAPER_TABLE2_HARDWARE = {"motor motion control": 191, "motor encoder capture": 218, "other": 1456}
+PAPER_TABLE2_SOFTWARE = 6073
+#: The Cyclone III EP3C16's logic elements (section 5.2), and Table II's printed total and share.
+DEVICE_LES = 15408
+PAPER_TABLE2_TOTAL = 7938
+PAPER_TABLE2_PCT = 51.5
+
+
+def table2_usage() -> tuple[int, float]:
+    """(used LEs, % of the device) summed from Table II's printed parts (the erratum: the header's
+    "7938 LEs" is what the design uses, not the device's capacity)."""
+    used = sum(PAPER_TABLE2_HARDWARE.values()) + PAPER_TABLE2_SOFTWARE
+    return used, 100.0 * used / DEVICE_LES
+
+
+def _route_drift_m() -> float:
+    """What dead reckoning alone drifts over the route (m): its length times the robot model's
+    1-sigma wheel-radius error. The wrong value the position criteria must reject."""
+    from course_pkg.localization.robot import TriOmniParams
+    from course_pkg.localization.world import load_world
+    return float(load_world().route_length() * TriOmniParams.from_model().wheel_radius_error_std)
 
 
 @dataclass(frozen=True)
@@ -101,35 +131,76 @@ def reproduce(quick: bool = False, *, seeds: int | None = None, processes: int |
     return rows_from_runs(runs)
 
 
+_POSITION = at_most(BOUND_POSITION, "m (the paper's bound)")
+_HEADING = at_most(BOUND_HEADING_DEG, "deg (the paper's bound)")
+
+#: Row id -> the criterion its number must meet (the results page explains each).
+CRITERIA: dict[str, Criterion] = {
+    **{f"table1.{m}.{q}": (_HEADING if q == "theta_error_deg" else _POSITION)
+       for m in METHODS for q in ("x_error", "y_error", "theta_error_deg")},
+    **{f"montecarlo.{m}.position_error_p95": _POSITION for m in METHODS},
+    "odometry_only.position_error": Criterion(f"> {BOUND_POSITION:g} m (odometry alone misses the bound)",
+                                              lambda v: v > BOUND_POSITION),
+    "routes.unfinished": equals(0),
+    "table2.used_les": equals(PAPER_TABLE2_TOTAL),
+    "table2.used_pct": within(PAPER_TABLE2_PCT, abs_tol=0.05),
+}
+
+_DRIFT = _route_drift_m()
+#: Row id -> (value, the wrong implementation that gives it): every criterion must reject it.
+WRONG: dict[str, tuple[float, str]] = {
+    **{f"table1.{m}.{q}": ((360.0, "heading error not wrapped after the closed loop (a full turn)")
+                           if q == "theta_error_deg" else
+                           (_DRIFT, "no correction step: dead reckoning's 1 % wheel-radius drift over the route"))
+       for m in METHODS for q in ("x_error", "y_error", "theta_error_deg")},
+    **{f"montecarlo.{m}.position_error_p95":
+       (_DRIFT, "no correction step: dead reckoning's 1 % wheel-radius drift over the route") for m in METHODS},
+    "odometry_only.position_error": (0.0, "dead reckoning fed the simulator's true pose"),
+    "routes.unfinished": (1, "one filter drive that times out before it is back at the start"),
+    "table2.used_les": (15408, "the total row's first column (the device's capacity) read as used"),
+    "table2.used_pct": (100.0, "the header's 7938 LEs taken as the device's capacity"),
+}
+
+
+def table2_rows() -> list[ReproRow]:
+    """Table II, from the paper's printed numbers alone (``paper_arithmetic``)."""
+    used, pct = table2_usage()
+    return [make_row("table2.used_les", "paper_arithmetic", "LEs used: hardware blocks + software (Table II)",
+                     "LE", PAPER_TABLE2_TOTAL, used, CRITERIA["table2.used_les"]),
+            make_row("table2.used_pct", "paper_arithmetic", f"share of the EP3C16's {DEVICE_LES} LEs (Table II)",
+                     "%", PAPER_TABLE2_PCT, pct, CRITERIA["table2.used_pct"])]
+
+
 def rows_from_runs(runs: list[RunSummary]) -> list[ReproRow]:
-    """The reproduce rows computed from a :func:`sweep` (seed 0 is the Table I run)."""
+    """The reproduce rows computed from a :func:`sweep` (seed 0 is the Table I run), then Table II."""
     by = {}
     for r in runs:
         by.setdefault(r.method, []).append(r)
     rows = []
+
+    def add(id_, kind, quantity, unit, paper, ours):
+        rows.append(make_row(id_, kind, quantity, unit, paper, ours, CRITERIA[id_]))
+
     for m in METHODS:
         first = min(by[m], key=lambda r: r.seed)
         ex, ey, eth = abs(first.return_error[0]), abs(first.return_error[1]), abs(np.degrees(first.return_error[2]))
         px, py, pth = PAPER_TABLE1[m]
-        note = "" if first.finished else " (route not finished in time)"
-        rows += [
-            ReproRow(f"table1.{m}.x_error", f"|x| of the return pose error, {m}, seed {first.seed}{note}", "m",
-                     px, float(ex), f"<= {BOUND_POSITION} m", bool(ex <= BOUND_POSITION and first.finished)),
-            ReproRow(f"table1.{m}.y_error", f"|y| of the return pose error, {m}, seed {first.seed}{note}", "m",
-                     py, float(ey), f"<= {BOUND_POSITION} m", bool(ey <= BOUND_POSITION and first.finished)),
-            ReproRow(f"table1.{m}.theta_error_deg", f"|theta| of the return pose error, {m}, seed {first.seed}{note}",
-                     "deg", pth, float(eth), f"<= {BOUND_HEADING_DEG} deg", bool(eth <= BOUND_HEADING_DEG and first.finished)),
-        ]
+        note = "" if first.finished else " (route not finished in time: error where it stopped)"
+        add(f"table1.{m}.x_error", "check", f"|x| of the return pose error, {m}, seed {first.seed}{note}", "m", px, ex)
+        add(f"table1.{m}.y_error", "check", f"|y| of the return pose error, {m}, seed {first.seed}{note}", "m", py, ey)
+        add(f"table1.{m}.theta_error_deg", "check", f"|theta| of the return pose error, {m}, seed {first.seed}{note}",
+            "deg", pth, eth)
     for m in METHODS:
         pos = np.array([r.position_error for r in by[m]])
-        done = all(r.finished for r in by[m])
-        p95 = float(np.percentile(pos, 95))
-        rows.append(ReproRow(f"montecarlo.{m}.position_error_p95",
-                             f"95th percentile of the return position error over {len(pos)} seeds, {m}", "m",
-                             None, p95, f"<= {BOUND_POSITION} m", bool(p95 <= BOUND_POSITION and done)))
+        unfinished = sum(not r.finished for r in by[m])
+        note = f" ({unfinished} not finished in time)" if unfinished else ""
+        add(f"montecarlo.{m}.position_error_p95", "check",
+            f"95th percentile of the return position error over {len(pos)} seeds, {m}{note}", "m", None,
+            float(np.percentile(pos, 95)))
     odo = np.array([r.position_error for r in by["odometry"]])
-    med = float(np.median(odo))
-    rows.append(ReproRow("odometry_only.position_error",
-                         f"median return position error, dead reckoning alone, over {len(odo)} seeds", "m",
-                         None, med, f"> {BOUND_POSITION} m (odometry alone misses the bound)", bool(med > BOUND_POSITION)))
-    return rows
+    add("odometry_only.position_error", "check",
+        f"median return position error, dead reckoning alone, over {len(odo)} seeds", "m", None, float(np.median(odo)))
+    filter_runs = [r for m in METHODS for r in by[m]]
+    add("routes.unfinished", "check", f"filter drives not back at the start in time (of {len(filter_runs)})", "1",
+        None, sum(not r.finished for r in filter_runs))
+    return rows + table2_rows()
