@@ -34,13 +34,15 @@ class Criterion:
         return bool(math.isfinite(v) and self.test(v))
 
 
-def within(paper: float, rel: float | None = None, abs_tol: float | None = None) -> Criterion:
-    """Two-sided: |ours - paper| <= rel * |paper| (or <= abs_tol)."""
+def within(paper: float, rel: float | None = None, abs_tol: float | None = None,
+           of: str = "the paper's") -> Criterion:
+    """Two-sided: |ours - paper| <= rel * |paper| (or <= abs_tol). ``of`` names the target in the
+    text when it is not the paper's number (e.g. "the stroke model's")."""
     if (rel is None) == (abs_tol is None):
         raise ValueError("within: give exactly one of rel, abs_tol")
     tol = rel * abs(paper) if rel is not None else abs_tol
-    text = (f"within ±{rel * 100:g} % of the paper's {paper:g}" if rel is not None
-            else f"within ±{abs_tol:g} of the paper's {paper:g}")
+    text = (f"within ±{rel * 100:g} % of {of} {paper:g}" if rel is not None
+            else f"within ±{abs_tol:g} of {of} {paper:g}")
     return Criterion(text, lambda v: abs(v - paper) <= tol)
 
 
@@ -159,6 +161,16 @@ def sig3(x) -> str:
     if x == 0 or not math.isfinite(x):
         return f"{x:g}"
     return f"{x:.3g}"
+
+
+def count_rows(rows) -> dict:
+    """{"reproduction": n, "within": k, "check": n, "check_ok": k, "paper_arithmetic": n}: how many
+    rows of each kind, and how many reproduction (check) rows meet their criterion."""
+    dicts = [r.as_dict() if hasattr(r, "as_dict") else dict(r) for r in rows]
+    out = {k: sum(d["kind"] == k for d in dicts) for k in ROW_KINDS}
+    out["within"] = sum(d["kind"] == "reproduction" and bool(d["ok"]) for d in dicts)
+    out["check_ok"] = sum(d["kind"] == "check" and bool(d["ok"]) for d in dicts)
+    return out
 
 
 def paper_table(rows, width: int = 88) -> str:

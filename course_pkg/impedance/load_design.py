@@ -25,6 +25,8 @@ patient lags the prescribed motion by less than the stroke x.
 
 from __future__ import annotations
 
+import numpy as np
+
 from course_pkg.validation import positive
 
 #: The gravity of the virtual mass in the biceps experiment (g_z = [10 0]ᵀ m/s²).
@@ -69,3 +71,92 @@ def hill_b0(F0, v_free) -> float:
 def rehabilitation_spring(F_assist_max, distance) -> float:
     """k = F̂ / x (N/m): the spring whose assistance stays below F̂ (N) over a stroke x (m)."""
     return positive("F_assist_max", F_assist_max) / positive("distance", distance)
+
+
+# --- the rules with the stroke's dynamics (the paper's rules count only gravity or the spring) ----
+#
+# The impedance (13) the user pushes is M ẍ + B ẋ + K (x - x0) - M g, not M g or k Δx alone. For a
+# minimum-jerk stroke of length s in T seconds, x(τ) = s p(τ/T) with p(u) = 10u³ - 15u⁴ + 6u⁵, the
+# force along the stroke and the energy at its end are
+#
+#     F(u) = M g + K s p(u) + M s p''(u) / T² + B s p'(u) / T,
+#     E    = M g s + K s² / 2 + B s² (10/7) / T          (∫ p'(u)² du = 10/7; ẋ = 0 at the end).
+#
+# With B > 0 both exceed the static F = M g (k Δx) and E = M g h (k Δx²/2) for any finite T: the
+# paper's own rule cannot keep its limits. The rules below pick the load whose *dynamic* peak
+# force and energy meet ``margin`` times the limits; the margin covers the user's deviation
+# from the planned stroke (the results page measures it).
+
+#: ∫₀¹ p'(u)² du for the minimum-jerk shape p(u) = 10u³ - 15u⁴ + 6u⁵.
+MIN_JERK_SPEED_SQUARED = 10.0 / 7.0
+#: The fraction of the user's limits the dynamic rules aim at.
+DESIGN_MARGIN = 0.95
+
+
+def _min_jerk(n: int = 4001):
+    """u, p(u), p'(u), p''(u) of the minimum-jerk shape on [0, 1]."""
+    u = np.linspace(0.0, 1.0, n)
+    return (u, 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5, 30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4,
+            60 * u - 180 * u ** 2 + 120 * u ** 3)
+
+
+def stroke_peak_force(M, B, K, g, stroke, stroke_time) -> float:
+    """Largest force (N) along a minimum-jerk stroke of ``stroke`` m in ``stroke_time`` s against
+    the impedance M (kg), B (N s/m), K (N/m) under gravity g (m/s², along the stroke's resistance):
+    max_u [M g + K s p(u) + M s p''(u)/T² + B s p'(u)/T]."""
+    M, B, K, g = (float(v) for v in (M, B, K, g))
+    s, T = positive("stroke", stroke), positive("stroke_time", stroke_time)
+    _, p, dp, ddp = _min_jerk()
+    return float((M * g + K * s * p + M * s * ddp / T ** 2 + B * s * dp / T).max())
+
+
+def stroke_energy(M, B, K, g, stroke, stroke_time) -> float:
+    """Energy (J) the user gives over that stroke: M g s + K s²/2 + B s² (10/7) / T."""
+    M, B, K, g = (float(v) for v in (M, B, K, g))
+    s, T = positive("stroke", stroke), positive("stroke_time", stroke_time)
+    return M * g * s + 0.5 * K * s * s + B * s * s * MIN_JERK_SPEED_SQUARED / T
+
+
+def weight_training_load_dynamic(F_max, E_max, B, stroke_time, g=G_VIRTUAL, margin=DESIGN_MARGIN):
+    """(M, h): mass (kg) and lift height (m) whose minimum-jerk lift in ``stroke_time`` s through the
+    damper B (N s/m) reaches ``margin`` F̂ (N) at its peak and ``margin`` Ê (J) at its top
+    (:func:`stroke_peak_force`, :func:`stroke_energy` with K = 0). The static rule's h = Ê/F̂ and
+    M = F̂/g are the limit B → 0, T → ∞."""
+    from scipy.optimize import brentq
+
+    F, E = margin * positive("F_max", F_max), margin * positive("E_max", E_max)
+    T, gg = positive("stroke_time", stroke_time), positive("g", g)
+    B = float(B)
+    if B < 0:
+        raise ValueError(f"B must be non-negative, got {B}")
+    c = B * MIN_JERK_SPEED_SQUARED / T
+
+    def mass(h):
+        return (E - c * h * h) / (gg * h)
+
+    h_top = (E / c) ** 0.5 if c > 0 else 1e3 * E / F      # where the mass the energy allows is 0
+    h = brentq(lambda h: stroke_peak_force(mass(h), B, 0.0, gg, h, T) - F, 1e-6 * E / F, 0.999 * h_top,
+               xtol=1e-12)
+    return float(mass(h)), float(h)
+
+
+def spring_load_dynamic(F_max, E_max, M, B, stroke_time, margin=DESIGN_MARGIN):
+    """(k, Δx): spring stiffness (N/m) and stroke (m) whose minimum-jerk stretch in ``stroke_time``
+    s with the virtual mass M (kg) and damper B (N s/m) reaches ``margin`` F̂ (N) at its peak and
+    ``margin`` Ê (J) at its end (:func:`stroke_peak_force`, :func:`stroke_energy` with g = 0)."""
+    from scipy.optimize import brentq
+
+    F, E = margin * positive("F_max", F_max), margin * positive("E_max", E_max)
+    T, MM = positive("stroke_time", stroke_time), positive("M", M)
+    B = float(B)
+    if B < 0:
+        raise ValueError(f"B must be non-negative, got {B}")
+    c = B * MIN_JERK_SPEED_SQUARED / T
+
+    def stiffness(dx):
+        return 2 * (E - c * dx * dx) / (dx * dx)
+
+    dx_top = (E / c) ** 0.5 if c > 0 else 1e3 * E / F
+    dx = brentq(lambda d: stroke_peak_force(MM, B, stiffness(d), 0.0, d, T) - F, 1e-6 * E / F, 0.999 * dx_top,
+                xtol=1e-12)
+    return float(stiffness(dx)), float(dx)

@@ -125,17 +125,30 @@ def _out_and_back(params: dict, start, turn, stroke_time: float, T, phi_model, f
                                force_source=force_source, hold_time=HOLD))
 
 
-def biceps(T: float | None = None, phi_model=PHI_PAPER, force_source: str = "observer", lift_time: float = 5.0) -> Log:
+def biceps(T: float | None = None, phi_model=PHI_PAPER, force_source: str = "observer", lift_time: float = 5.0,
+           load: tuple | None = None) -> Log:
     """Biceps training: virtual mass M = 4 kg under g_z = [10 0]ᵀ, B = 50 N s/m, K = 0, lifted from
     (0.45, 0.4) m to (0.2, 0.4) m (x points down) and lowered again. x0 is not printed in the paper
-    and does not matter (K = 0); ẋ0 = 0."""
-    return _out_and_back(BICEPS, (0.45, 0.4), (0.2, 0.4), lift_time, T, phi_model, force_source)
+    and does not matter (K = 0); ẋ0 = 0. ``load=(M, h)`` (kg, m) replaces the paper's mass and lift
+    height (e.g. :func:`~course_pkg.impedance.load_design.weight_training_load_dynamic`)."""
+    params, h = dict(BICEPS), 0.25
+    if load is not None:
+        M, h = positive("load[0] (M)", load[0]), positive("load[1] (h)", load[1])
+        params["Mz"] = (M, M)
+    return _out_and_back(params, (0.45, 0.4), (0.45 - h, 0.4), lift_time, T, phi_model, force_source)
 
 
-def shoulder(T: float | None = None, phi_model=PHI_PAPER, force_source: str = "observer", stretch_time: float = 5.0) -> Log:
+def shoulder(T: float | None = None, phi_model=PHI_PAPER, force_source: str = "observer", stretch_time: float = 5.0,
+             load: tuple | None = None) -> Log:
     """Shoulder training: spring K = 80 N/m around x0 = (0.2, 0.2) m, M = 4 kg, B = 50 N s/m,
-    stretched from (0.2, 0.2) m to (0.2, 0.7) m and released back."""
-    return _out_and_back(SHOULDER, (0.2, 0.2), (0.2, 0.7), stretch_time, T, phi_model, force_source)
+    stretched from (0.2, 0.2) m to (0.2, 0.7) m and released back. ``load=(k, Δx)`` (N/m, m)
+    replaces the paper's spring and stroke (e.g.
+    :func:`~course_pkg.impedance.load_design.spring_load_dynamic`)."""
+    params, dx = dict(SHOULDER), 0.5
+    if load is not None:
+        k, dx = positive("load[0] (k)", load[0]), positive("load[1] (dx)", load[1])
+        params["Kz"] = (k, k)
+    return _out_and_back(params, (0.2, 0.2), (0.2, 0.2 + dx), stretch_time, T, phi_model, force_source)
 
 
 def rehabilitation(T: float = 16.0, phi_model=PHI_PAPER, force_source: str = "observer") -> Log:
