@@ -160,6 +160,8 @@ def sig3(x) -> str:
     x = float(x)
     if x == 0 or not math.isfinite(x):
         return f"{x:g}"
+    if x.is_integer() and abs(x) < 1e6:
+        return str(int(x))          # counts (7938 LEs, 0 orders lost) print whole, not as 7.94e+03
     return f"{x:.3g}"
 
 
