@@ -192,7 +192,7 @@ EXERCISES = [
              summary="offspring counts of residual-systematic resampling (Bolić's one-pass loop)"),
     Exercise(id="localization.particle_weights", function="particle_weights", reference=particle_weights_rho_alpha,
              make_cases=_particle_weight_cases, points=1.0,
-             summary="eq. (9) corrected: normalised Gaussian particle weights from matched lines, ρ and α"),
+             summary="eq. (9) corrected (ρ and α): normalised particle weights"),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
