@@ -87,11 +87,17 @@ def test_reproduce_rows_have_the_fixed_ids():
     ids = [r.id for r in rows]
     want = [f"table1.{m}.{q}" for m in METHODS for q in ("x_error", "y_error", "theta_error_deg")]
     want += [f"montecarlo.{m}.position_error_p95" for m in METHODS] + ["odometry_only.position_error"]
+    want += ["routes.unfinished", "table2.used_les", "table2.used_pct"]
     assert ids == want
     for r in rows:
         assert np.isfinite(r.ours) and isinstance(r.ok, bool)
-    assert rows[0].paper == 0.09 and rows[-1].paper is None
-    assert not any(r.ok for r in rows[:15])                      # 4 s of route: nobody is back home
+    assert rows[0].paper == 0.09 and rows[-4].paper is None
+    by = {r.id: r for r in rows}
+    # 4 s of route: nobody is back home, and the rows say so
+    assert by["routes.unfinished"].ours == 5 and not by["routes.unfinished"].ok
+    assert not any(by[f"table1.{m}.x_error"].ok for m in METHODS)
+    assert not any(by[f"montecarlo.{m}.position_error_p95"].ok for m in METHODS)
+    assert by["table2.used_les"].ours == 7938 and by["table2.used_pct"].kind == "paper_arithmetic"
 
 
 def test_bench_rows_have_the_fixed_ids(monkeypatch):
@@ -132,3 +138,17 @@ def test_route_survives_blind_scans(monkeypatch):
     r = run_route("stratified", seed=0, max_time=5.0)
     assert r.corrections == 0 and r.fallbacks > 10 and len(r.time) == 100
     assert np.all(np.isfinite(r.estimate))
+
+
+def test_particle_weights_exercise_teaches_the_corrected_weight():
+    """The exercise's reference is eq. (9) corrected: the printed ρ-only weight fails its check."""
+    from course_pkg.localization.features import particle_weights
+    ex = {e.id: e for e in exercises.EXERCISES}["localization.particle_weights"]
+
+    def rho_only(lines_obs, lines_pred, range_var, angle_var):
+        obs, pred = np.asarray(lines_obs, float), np.asarray(lines_pred, float)
+        if angle_var <= 0:
+            raise ValueError("angle_var must be positive")
+        return particle_weights(obs[:, 0], pred[:, :, 0].reshape(len(pred), len(obs)), range_var)
+    res = run_checks(ex, rho_only, seed=123)
+    assert res.status == "failed" and "only α tells them apart" in res.message
