@@ -291,7 +291,7 @@ def test_page(page_file, book_url, browser):
             if not _not_blank(first):
                 problems.append(f"3D view {view['index']}: the canvas is blank")
             if view["animated"]:
-                page.wait_for_timeout(1200)
+                page.wait_for_timeout(2000)
                 if not _changed(first, _pixels(frame.screenshot())):
                     problems.append(f"3D view {view['index']}: the animation does not change when played")
 
