@@ -14,10 +14,10 @@ from __future__ import annotations
 
 from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
 from course_pkg.checker.exercise import (PUBLIC_SEED, Case, Exercise, ExerciseResult, Outcome, evaluate,
-                                         run_checks)
+                                         run_checks, with_grading)
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
-           "get_exercise", "notebook_exercises", "all_exercises"]
+           "get_exercise", "notebook_exercises", "all_exercises", "with_grading"]
 
 
 def _chapter_module(chapter: str):

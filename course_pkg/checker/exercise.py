@@ -10,18 +10,27 @@ the student's function runs in an isolated kernel and only its return values com
 from __future__ import annotations
 
 import copy
+import dataclasses
+import functools
 import inspect
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
+from course_pkg.checker import probe
+from course_pkg.checker.probe import code_keys
 from course_pkg.checker.values import compare, describe
 
 #: The seed of the cases a student sees in the notebook. The grader draws its own.
 PUBLIC_SEED = 20261213
 #: At most this many failing cases are listed, so a message stays readable.
 MAX_LISTED_FAILURES = 5
+#: Share of an exercise's points carried by its key-idea cases (the rest: other valid cases, then
+#: bad-input cases, :data:`OTHER_SHARE` and :data:`BAD_INPUT_SHARE`; an empty group's share goes to the others).
+KEY_SHARE, OTHER_SHARE, BAD_INPUT_SHARE = 0.7, 0.2, 0.1
+#: At most this share of the points for an answer that keeps the printed erratum.
+ERRATUM_CAP = 0.25
 
 
 @dataclass(frozen=True)
@@ -44,6 +53,12 @@ class Outcome:
     error: str | None = None
     message: str = ""
     error_mro: tuple = ()
+    #: dotted names of the forbidden functions (reference, same step) that ran during the call
+    hits: tuple = ()
+    #: positions of the arguments the call changed in place
+    mutated: tuple = ()
+    #: dotted names of the forbidden functions whose bytecode ran from a copy of their source
+    copies: tuple = ()
 
     @classmethod
     def of_call(cls, func: Callable, args: tuple) -> "Outcome":
@@ -65,8 +80,17 @@ class Exercise:
     """An exercise: the student writes ``function``; ``reference`` is the package's answer.
 
     ``make_cases(rng)`` returns the list of :class:`Case` (edge cases first, then random ones).
-    ``points`` is the exercise's maximum; with ``partial_credit`` each case is worth an equal share.
-    A case where the reference raises ``ValueError`` expects the student's function to raise one too.
+    ``points`` is the exercise's maximum. A case where the reference raises ``ValueError`` expects
+    the student's function to raise one too. The optional fields (a chapter may leave them all out):
+
+    * ``same_step``: package functions that compute the same step as the reference (a function,
+      method or class); calling any of them, or the reference, while graded is ``used_reference``;
+    * ``key_cases``: words of the labels of the cases that test the exercise's key idea; together
+      they carry :data:`KEY_SHARE` of the points (see :func:`evaluate`);
+    * ``partial_credit=False``: all or nothing;
+    * ``erratum``: the paper's printed (wrong) form of the step; an answer that agrees with it on
+      the cases where it differs from the reference gets at most :data:`ERRATUM_CAP` of the points;
+    * ``lists_for_arrays``: accept a list where the answer is an array (default: no).
     """
 
     id: str
@@ -78,6 +102,10 @@ class Exercise:
     rtol: float = 1e-6
     atol: float = 1e-9
     summary: str = ""
+    same_step: tuple = ()
+    key_cases: tuple = ()
+    erratum: Callable | None = None
+    lists_for_arrays: bool = False
 
     def cases(self, seed: int) -> list[Case]:
         cases = list(self.make_cases(np.random.default_rng(seed)))
@@ -91,14 +119,77 @@ class Exercise:
             raise RuntimeError(f"exercise {self.id}: the reference raised {outcome.error} on {case.label}: {outcome.message}")
         return outcome
 
+    def erratum_outcome(self, case: Case) -> Outcome | None:
+        """What the printed form gives on ``case`` (None without an erratum)."""
+        return None if self.erratum is None else Outcome.of_call(self.erratum, case.args)
+
+    def argument_names(self) -> list[str]:
+        try:
+            return list(inspect.signature(self.reference).parameters)
+        except (TypeError, ValueError):
+            return []
+
     def call_text(self, case: Case) -> str:
         """``name(a=..., b=...)`` with the reference's parameter names."""
-        try:
-            names = list(inspect.signature(self.reference).parameters)
-        except (TypeError, ValueError):
-            names = []
+        names = self.argument_names()
         parts = [f"{names[i]}={describe(a)}" if i < len(names) else describe(a) for i, a in enumerate(case.args)]
         return f"{self.function}({', '.join(parts)})"
+
+    def forbidden(self) -> dict:
+        """``{code key: dotted name}`` of the reference and the ``same_step`` functions
+        (:func:`course_pkg.checker.probe.code_keys`)."""
+        out = {}
+        for name, code in _code_objects([self.reference, *self.same_step]):
+            for key in code_keys(code):
+                out.setdefault(key, name)
+        return out
+
+    def forbidden_functions(self) -> list:
+        """The plain functions behind the reference and ``same_step`` (for the source comparison)."""
+        return [f for f, _ in _functions([self.reference, *self.same_step])]
+
+
+GRADING_FIELDS = ("same_step", "key_cases", "erratum", "partial_credit", "lists_for_arrays")
+
+
+def with_grading(exercises, table: dict) -> list:
+    """``exercises`` with the grading fields of ``table`` (``{exercise id: {field: value}}``, fields
+    from :data:`GRADING_FIELDS`) filled in; an id or field that does not exist is an error, so a
+    renamed exercise cannot silently lose its declarations."""
+    by_id = {e.id: e for e in exercises}
+    unknown = sorted(set(table) - set(by_id))
+    if unknown:
+        raise ValueError(f"grading declarations for unknown exercises: {', '.join(unknown)}")
+    for exercise_id, fields in table.items():
+        bad = sorted(set(fields) - set(GRADING_FIELDS))
+        if bad:
+            raise ValueError(f"{exercise_id}: unknown grading fields {', '.join(bad)} (known: {', '.join(GRADING_FIELDS)})")
+    return [dataclasses.replace(e, **table.get(e.id, {})) for e in exercises]
+
+
+def _functions(callables):
+    """``(function, dotted name)`` for each callable: functions, methods, partials, the methods of
+    a class, the ``__call__`` of an instance."""
+    out = []
+    for obj in callables:
+        while isinstance(obj, functools.partial):
+            obj = obj.func
+        obj = getattr(obj, "__func__", obj)
+        if inspect.isclass(obj):
+            out += [(f, f"{f.__module__}.{f.__qualname__}") for f in vars(obj).values()
+                    if inspect.isfunction(f) and f.__module__ == obj.__module__
+                    and not f.__code__.co_filename.startswith("<")]  # not dataclass-made methods
+            continue
+        if not inspect.isfunction(obj) and callable(obj):
+            obj = getattr(type(obj).__call__, "__func__", type(obj).__call__)
+        if inspect.isfunction(obj):
+            obj = inspect.unwrap(obj)
+            out.append((obj, f"{obj.__module__}.{obj.__qualname__}"))
+    return out
+
+
+def _code_objects(callables):
+    return [(name, f.__code__) for f, name in _functions(callables)]
 
 
 @dataclass
@@ -106,7 +197,8 @@ class ExerciseResult:
     """The verdict on one exercise, in the fields of the ``grade --json`` report."""
 
     id: str
-    status: str  # passed | failed | not_attempted | error | timeout
+    #: passed | failed | not_attempted | error | timeout | used_reference | copied_reference | tampered
+    status: str
     points: float
     max_points: float
     message: str
@@ -120,15 +212,29 @@ class ExerciseResult:
 
     def format(self) -> str:
         """What the check cell prints: one summary line, then one line per failing case."""
-        mark = {"passed": "PASSED", "failed": "FAILED", "not_attempted": "NOT ATTEMPTED",
-                "error": "ERROR", "timeout": "TIMED OUT"}[self.status]
+        mark = STATUS_MARKS[self.status]
         head = f"[{mark}] {self.id}: {self.points:g}/{self.max_points:g} points"
         return head + ("\n" + self.message if self.message else "")
+
+
+STATUS_MARKS = {"passed": "PASSED", "failed": "FAILED", "not_attempted": "NOT ATTEMPTED", "error": "ERROR",
+                "timeout": "TIMED OUT", "used_reference": "USED THE PACKAGE'S ANSWER",
+                "copied_reference": "COPIED THE PACKAGE'S ANSWER", "tampered": "TAMPERED WITH THE CHECK"}
 
 
 def _case_verdict(exercise: Exercise, case: Case, expected: Outcome, got: Outcome) -> str | None:
     """``None`` if the student's outcome matches; else one line naming input, expected and returned."""
     call = exercise.call_text(case)
+    if got.hits:
+        return f"{call} called the package's answer: {', '.join(got.hits)}"
+    if got.mutated:
+        names = exercise.argument_names()
+        which = ", ".join(f"`{names[i]}`" if i < len(names) else f"argument {i + 1}" for i in got.mutated)
+        return f"{call} modified its input {which} in place (work on a copy)"
+    return _value_verdict(exercise, call, expected, got)
+
+
+def _value_verdict(exercise: Exercise, call: str, expected: Outcome, got: Outcome) -> str | None:
     if expected.error == "ValueError":
         if got.error is None:
             return f"{call} should raise ValueError ({expected.message}), but returned {describe(got.value)}"
@@ -137,42 +243,205 @@ def _case_verdict(exercise: Exercise, case: Case, expected: Outcome, got: Outcom
         return None
     if got.error is not None:
         return f"{call} raised {got.error}: {got.message}; expected {describe(expected.value)}"
-    reason = compare(expected.value, got.value, rtol=exercise.rtol, atol=exercise.atol)
+    reason = compare(expected.value, got.value, rtol=exercise.rtol, atol=exercise.atol,
+                     lists_for_arrays=exercise.lists_for_arrays)
     if reason is None:
         return None
     return f"{call}: expected {describe(expected.value)}, returned {describe(got.value)}; {reason}"
 
 
-def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got: list[Outcome]) -> ExerciseResult:
-    """Score the student's outcomes ``got`` against the reference's ``expected``, case by case."""
+def _matches(exercise: Exercise, expected: Outcome, got: Outcome) -> bool:
+    return _value_verdict(exercise, "", expected, got) is None
+
+
+def _filled(value, fill):
+    """``value``'s structure with every number replaced by ``fill`` (arrays keep shape and dtype)."""
+    if isinstance(value, np.ndarray):
+        return np.full_like(value, fill) if value.dtype.kind in "biufc" else value
+    if isinstance(value, (bool, np.bool_)):
+        return bool(fill)
+    if isinstance(value, (int, np.integer)):
+        return int(fill)
+    if isinstance(value, (float, np.floating)):
+        return float(fill)
+    if isinstance(value, tuple):
+        return tuple(_filled(v, fill) for v in value)
+    if isinstance(value, list):
+        return [_filled(v, fill) for v in value]
+    if isinstance(value, dict):
+        return {k: _filled(v, fill) for k, v in value.items()}
+    return value
+
+
+def trivial_answers(case: Case, expected: Outcome) -> list:
+    """Answers that need no understanding: None, zeros or ones of the answer's shape, each input
+    handed back (as is, or as zeros of its shape). (A constant answer is dealt with in
+    :func:`evaluate`: credit needs passed cases with two different answers.)"""
+    out = [None]
+    if expected.error is None:
+        out += [_filled(expected.value, 0), _filled(expected.value, 1)]
+    for a in case.args:
+        out.append(a)
+        if isinstance(a, np.ndarray) and a.dtype.kind in "biufc":
+            out.append(np.zeros_like(a))
+    return out
+
+
+def informative(exercise: Exercise, cases, expected) -> list[bool]:
+    """Whether each case can tell understanding from a trivial answer (:func:`trivial_answers`).
+    Cases that expect ``ValueError`` are never informative on their own: raising it always passes them."""
+    out = []
+    for case, e in zip(cases, expected):
+        if e.error is not None:
+            out.append(False)
+            continue
+        out.append(not any(_matches(exercise, e, Outcome(value=t)) for t in trivial_answers(case, e)))
+    return out
+
+
+def _two_different_answers(exercise: Exercise, outcomes: list) -> bool:
+    """Whether ``outcomes`` hold at least two answers that differ (so no constant gives them all)."""
+    return any(not _matches(exercise, a, b) for a in outcomes[:1] for b in outcomes[1:])
+
+
+def case_weights(exercise: Exercise, cases, expected, key: list[bool] | None = None) -> list[float]:
+    """Each case's share of the points (they sum to 1).
+
+    Key-idea cases (labels containing a word of ``key_cases``, and the cases where the printed
+    erratum differs from the reference) share :data:`KEY_SHARE`, the other valid cases
+    :data:`OTHER_SHARE`, the bad-input cases :data:`BAD_INPUT_SHARE`; an empty group's share is
+    spread over the others. A valid case that a trivial answer passes is worth nothing.
+    """
+    useful = informative(exercise, cases, expected)
+    if key is None:
+        key = [any(w in c.label for w in exercise.key_cases) for c in cases]
+    if not any(k and u for k, u in zip(key, useful)):
+        key = [True] * len(cases)  # no key idea named: every valid case is one
+    groups = {"key": [], "other": [], "bad": []}
+    for i, (e, u) in enumerate(zip(expected, useful)):
+        if e.error is not None:
+            groups["bad"].append(i)
+        elif u:
+            groups["key" if key[i] else "other"].append(i)
+    shares = {"key": KEY_SHARE, "other": OTHER_SHARE, "bad": BAD_INPUT_SHARE}
+    if not groups["key"] and not groups["other"]:
+        return [0.0] * len(cases)  # nothing to learn from: the exercise's cases need changing
+    total = sum(shares[g] for g in groups if groups[g])
+    weights = [0.0] * len(cases)
+    for g, members in groups.items():
+        for i in members:
+            weights[i] = shares[g] / total / len(members)
+    return weights
+
+
+def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got: list[Outcome],
+             tampered: str = "", copied: str = "") -> ExerciseResult:
+    """Score the student's outcomes ``got`` against the reference's ``expected``, case by case.
+
+    * ``tampered`` (why the probe's watching cannot be trusted) or ``copied`` (the reference whose
+      source the student's function is): 0 points, status ``tampered`` / ``copied_reference``;
+    * a case where the function called the reference or a ``same_step`` function fails, and the
+      exercise is ``used_reference``;
+    * points are the weights (:func:`case_weights`) of the passed cases, but only when the passed
+      informative cases (those no trivial answer passes) have at least two different answers: else
+      0, so raising ``ValueError`` (bad-input cases), zeros, ones, the input or any constant earn
+      nothing; an answer that agrees with the printed erratum
+      where it differs from the reference gets at most :data:`ERRATUM_CAP`; ``partial_credit=False``
+      is all or nothing.
+    """
     n = len(cases)
+    if tampered:
+        return ExerciseResult(exercise.id, "tampered", 0.0, exercise.points,
+                              f"{exercise.function}() was not graded: {tampered}", n, 0)
+    copied = copied or next((c for g in got for c in g.copies), "")
+    if copied and not any(g.hits for g in got):
+        return ExerciseResult(exercise.id, "copied_reference", 0.0, exercise.points,
+                              f"{exercise.function}() is the source of the package's {copied} with names, "
+                              "layout and comments changed: for the instructor to review", n, 0)
     if all(g.error == "NotImplementedError" for g in got):
         return ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
                               f"not attempted yet: {exercise.function}() still raises NotImplementedError", n, 0)
-    failures = []
+    printed = [exercise.erratum_outcome(c) for c in cases] if exercise.erratum is not None else [None] * n
+    erratum_case = [p is not None and e.error is None and not _matches(exercise, e, p)
+                    for e, p in zip(expected, printed)]
+    key = [any(w in c.label for w in exercise.key_cases) or ec for c, ec in zip(cases, erratum_case)]
+    weights = case_weights(exercise, cases, expected, key)
+    useful = informative(exercise, cases, expected)
+    failures, passed_ok = [], []
     for i, (case, e, g) in enumerate(zip(cases, expected, got)):
         verdict = _case_verdict(exercise, case, e, g)
+        passed_ok.append(verdict is None)
         if verdict:
             failures.append(f"case {i + 1} ({case.label}): {verdict}")
-    passed = n - len(failures)
+    hits = sorted({h for g in got for h in g.hits})
+    n_passed = sum(passed_ok)
     if not failures:
         return ExerciseResult(exercise.id, "passed", float(exercise.points), exercise.points,
                               f"all {n} cases passed", n, n)
-    points = round(exercise.points * passed / n, 2) if exercise.partial_credit else 0.0
+    # Credit needs informative cases passed with two different answers: no trivial answer and no
+    # constant gets there.
+    understood = _two_different_answers(exercise, [e for ok, u, e in zip(passed_ok, useful, expected) if ok and u])
+    share = sum(w for w, ok in zip(weights, passed_ok) if ok) if understood else 0.0
+    notes = []
+    kept = [i for i, ec in enumerate(erratum_case) if ec and got[i].error is None and not got[i].hits
+            and _matches(exercise, printed[i], got[i])]
+    if kept and share > ERRATUM_CAP:
+        share = ERRATUM_CAP
+        notes.append(f"keeps the paper's printed form on {len(kept)} case(s) where it is wrong: "
+                     f"at most {ERRATUM_CAP:.0%} of the points")
+    if not understood and n_passed:
+        notes.append("no credit: the cases passed are also passed by a trivial answer "
+                     "(raising ValueError, zeros, ones, the input or a constant)")
+    points = round(exercise.points * share, 2) if exercise.partial_credit else 0.0
+    if not exercise.partial_credit:
+        notes.append("all or nothing")
     listed = failures[:MAX_LISTED_FAILURES]
     more = len(failures) - len(listed)
-    lines = [f"{len(failures)} of {n} cases failed:"] + ["  " + f for f in listed]
+    lines = [f"{len(failures)} of {n} cases failed" + (f" ({'; '.join(notes)})" if notes else "") + ":"]
+    lines += ["  " + f for f in listed]
     if more:
         lines.append(f"  ... and {more} more")
-    return ExerciseResult(exercise.id, "failed", points, exercise.points, "\n".join(lines), n, passed, failures)
+    status = "used_reference" if hits else "failed"
+    if hits:
+        lines.insert(0, f"{exercise.function}() called the package's answer ({', '.join(hits)}): "
+                        "those cases score 0")
+    return ExerciseResult(exercise.id, status, points, exercise.points, "\n".join(lines), n, n_passed, failures)
 
 
 def run_checks(exercise: Exercise, func: Callable, seed: int = PUBLIC_SEED) -> ExerciseResult:
-    """Check ``func`` against the reference in this process (the notebook's instant feedback)."""
+    """Check ``func`` against the reference in this process (the notebook's instant feedback),
+    watching its calls with the grader's probe (:mod:`course_pkg.checker.probe`)."""
     if not callable(func):
         return ExerciseResult(exercise.id, "error", 0.0, exercise.points,
                               f"{exercise.function} is a {type(func).__name__}, not a function")
     cases = exercise.cases(seed)
     expected = [exercise.expected(c) for c in cases]
-    got = [Outcome.of_call(func, c.args) for c in cases]
-    return evaluate(exercise, cases, expected, got)
+    result = probe.run_cases(func, [copy.deepcopy(c.args) for c in cases], exercise.forbidden())
+    got = [outcome_of(item) for item in result["outcomes"]]
+    copied = ""
+    try:
+        from course_pkg.checker.copied import copied_from, reference_dumps
+
+        copied = copied_from(inspect.getsource(func), getattr(func, "__name__", exercise.function),
+                             reference_dumps(exercise.forbidden_functions())) or ""
+    except (OSError, TypeError):
+        pass
+    return evaluate(exercise, cases, expected, got, tampered=result["tampered"], copied=copied)
+
+
+def outcome_of(item: dict, decode=None) -> Outcome:
+    """The :class:`Outcome` of one probe result (``decode`` turns a sent value back into one)."""
+    def names(key):
+        items = item.get(key, ())
+        return tuple(str(h) for h in items if isinstance(h, str)) if isinstance(items, list) else ()
+
+    hits, copies = names("hits"), names("copies")
+    mutated = tuple(int(i) for i in item.get("mutated", ()) if isinstance(i, int)) \
+        if isinstance(item.get("mutated", ()), list) else ()
+    if "error" in item:
+        mro = item.get("mro") if isinstance(item.get("mro"), list) else []
+        return Outcome(error=str(item["error"]), message=str(item.get("message", ""))[:300],
+                       error_mro=tuple(str(m) for m in mro), hits=hits, mutated=mutated, copies=copies)
+    value = item.get("value")
+    return Outcome(value=decode(value) if decode is not None else value, hits=hits, mutated=mutated,
+                   copies=copies)

@@ -49,16 +49,21 @@ def _is_real_scalar(x) -> bool:
     return isinstance(x, (Number, np.number)) and not isinstance(x, (bool, np.bool_, complex, np.complexfloating))
 
 
-def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str = "") -> str | None:
+def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str = "",
+            lists_for_arrays: bool = False) -> str | None:
     """``None`` when ``got`` matches ``expected``, else the reason in a few words.
 
     Numbers and arrays match within ``|got - expected| <= atol + rtol * |expected|`` (NaN matches NaN);
-    a 0-d array and a scalar are interchangeable; lists/tuples/dicts compare element by element;
-    a list is accepted where an array is expected if it converts to one of the right shape.
+    NaN or an infinity where the answer is finite is named as such; a 0-d array and a scalar are
+    interchangeable; lists/tuples/dicts compare element by element; a list or tuple where an array
+    is expected is wrong (the exercise says "array"), unless ``lists_for_arrays``.
     """
     at = f" at {where}" if where else ""
     if isinstance(got, Unsupported):
         return f"returned a {got.type_name}{at}, which cannot be checked (expected {_kind(expected)})"
+    if isinstance(expected, np.ndarray) and expected.ndim and isinstance(got, (list, tuple)) \
+            and not lists_for_arrays:
+        return f"returned a {type(got).__name__}{at} where the exercise asks for a numpy array ({_kind(expected)})"
     if isinstance(expected, np.ndarray) or (_is_real_scalar(expected) and isinstance(got, np.ndarray)):
         exp = np.asarray(expected)
         if isinstance(got, (list, tuple)) or _is_real_scalar(got) or isinstance(got, (bool, np.bool_)):
@@ -78,6 +83,13 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
             if exp.dtype.kind in "iu" and got.dtype.kind not in "iu":
                 if not np.all(np.isfinite(got)) or np.any(got != np.round(got)):
                     return f"expected integers{at}, got {got.dtype} values that are not whole numbers"
+            if got.dtype.kind in "fc" and exp.dtype.kind in "iufc":
+                wild = ~np.isfinite(got) & np.isfinite(exp)
+                if np.any(wild):
+                    idx = tuple(int(i) for i in np.argwhere(wild)[0])
+                    where_el = f" [{', '.join(map(str, idx))}]" if exp.ndim else ""
+                    return (f"element{where_el}{at} is {describe(got[idx].item())} where the answer is finite "
+                            f"({describe(exp[idx].item())}; {int(wild.sum())} of {exp.size} elements NaN or inf)")
             both_nan = np.isnan(exp) & np.isnan(got) if exp.dtype.kind in "fc" and got.dtype.kind in "fc" else False
             close = np.isclose(got, exp, rtol=rtol, atol=atol, equal_nan=False) | both_nan
             bad = np.argwhere(~close)
@@ -102,8 +114,8 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
                 return f"expected the integer {expected}{at}, got {describe(float(got))}"
         if np.isnan(float(expected)) and np.isnan(float(got)):
             return None
-        if np.isnan(float(got)):
-            return f"got NaN{at}, expected {describe(float(expected))}"
+        if not np.isfinite(float(got)) and np.isfinite(float(expected)):
+            return f"got {describe(float(got))}{at} where the answer is finite ({describe(float(expected))})"
         if not np.isclose(float(got), float(expected), rtol=rtol, atol=atol):
             return f"expected {describe(float(expected))}{at}, got {describe(float(got))} (tolerance rtol={rtol:g}, atol={atol:g})"
         return None
@@ -113,7 +125,8 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
         if len(got) != len(expected):
             return f"expected {len(expected)} items{at}, got {len(got)}"
         for i, (e, g) in enumerate(zip(expected, got)):
-            reason = compare(e, g, rtol=rtol, atol=atol, where=f"{where}[{i}]" if where else f"item {i}")
+            reason = compare(e, g, rtol=rtol, atol=atol, where=f"{where}[{i}]" if where else f"item {i}",
+                             lists_for_arrays=lists_for_arrays)
             if reason:
                 return reason
         return None
@@ -124,7 +137,8 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
         if missing:
             return f"missing key {missing[0]!r}{at}"
         for k in expected:
-            reason = compare(expected[k], got[k], rtol=rtol, atol=atol, where=f"{where}[{k!r}]" if where else f"key {k!r}")
+            reason = compare(expected[k], got[k], rtol=rtol, atol=atol, where=f"{where}[{k!r}]" if where else f"key {k!r}",
+                             lists_for_arrays=lists_for_arrays)
             if reason:
                 return reason
         return None

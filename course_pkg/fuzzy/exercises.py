@@ -201,3 +201,16 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"fuzzy": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package code behind each reference (calling it is ``used_reference``),
+# the key-idea cases, and all-or-nothing for the one-line sensor curve.
+from course_pkg.checker import with_grading  # noqa: E402
+
+EXERCISES = with_grading(EXERCISES, {
+    "fuzzy.kinematics": dict(key_cases=("spin in place", "left turn", "batch", "random")),
+    "fuzzy.memberships": dict(key_cases=("halfway", "unevenly", "2-D", "random")),
+    "fuzzy.sugeno": dict(same_step=(SugenoController,), key_cases=("Table II", "between centres", "row ")),
+    "fuzzy.pid": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
+    "fuzzy.ir_distance": dict(same_step=(Infrared,), partial_credit=False),
+})

@@ -147,3 +147,27 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"impedance": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package functions behind each reference (calling them is
+# ``used_reference``), the key-idea cases, all-or-nothing for the one-line rules, and the
+# printed regressor (Λ2 with θ̈1 + θ̈1, Λ6 with sin θ̇1: at most 25 %).
+from course_pkg.checker import with_grading  # noqa: E402
+
+
+def regressor_as_printed(theta, dtheta, ddtheta):
+    """Eq. (3) as printed: Λ2's second row θ̈1 + θ̈1 and Λ6 = [sin θ̇1, 0] (the errata kept)."""
+    L = regressor_reference(theta, dtheta, ddtheta).copy()
+    L[1, 1] = 2 * np.asarray(ddtheta, dtype=float)[0]
+    L[0, 5] = np.sin(np.asarray(dtheta, dtype=float)[0])
+    return L
+
+
+EXERCISES = with_grading(EXERCISES, {
+    "impedance.regressor": dict(same_step=(_id.regressor,), erratum=regressor_as_printed),
+    "impedance.least_squares": dict(same_step=(_id.least_squares, _id.identify)),
+    "impedance.observer_step": dict(same_step=(_ob.ibp_observer_step, _ob.IBPObserver)),
+    "impedance.contact_force": dict(same_step=(_cf.contact_force,)),
+    "impedance.weight_training_load": dict(partial_credit=False),
+    "impedance.spring_load": dict(partial_credit=False),
+})

@@ -143,6 +143,8 @@ def _particle_weight_cases(rng):
         Case((np.array([2.0]), np.array([[2.0], [2.0], [2.0]]), 0.01), "edge: identical particles weigh alike"),
         Case((np.array([2.0, 1.0]), np.array([[2.0, 1.0], [2.3, 1.0], [2.0, 0.5]]), 0.0025), "two lines, three particles"),
         Case((np.array([1.0]), np.array([[1.0], [9.0]]), 0.0025), "edge: one far particle underflows, must not give NaN"),
+        Case((np.array([1.0]), np.array([[9.0], [9.5], [10.0]]), 0.0025),
+             "numerical care: all particles far from the measurement (weigh in logarithms)"),
         Case((np.zeros(0), np.zeros((4, 0)), 0.01), "edge: no matched line: uniform weights"),
         Case((np.array([1.0]), np.array([[1.0]]), 0.0), "bad input: R = 0 must raise ValueError"),
         Case((np.array([1.0, 2.0]), np.array([[1.0, 2.0, 3.0]]), 0.01), "bad input: shapes that do not match"),
@@ -183,3 +185,26 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"localization": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package functions that do the same step (calling them is
+# ``used_reference``), the labels of the key-idea cases, and the printed erratum (at most 25 %).
+from course_pkg.checker import with_grading  # noqa: E402
+from course_pkg.localization import resampling as _resampling  # noqa: E402
+from course_pkg.localization.features import fit_line_as_printed  # noqa: E402
+
+_RESAMPLING_KEY = ("unnormalised", "heavy weights", "random weights")
+EXERCISES = with_grading(EXERCISES, {
+    "localization.abd_clustering": dict(key_cases=("two clusters", "grazing", "jumps", "random")),
+    "localization.iepf_split": dict(key_cases=("an L", "zig-zag", "random polyline")),
+    "localization.line_fit": dict(erratum=fit_line_as_printed, key_cases=("vertical", "45°", "random")),
+    "localization.systematic_resampling": dict(
+        same_step=(_resampling.systematic_indices, _resampling.systematic_counts_fast,
+                   _resampling.systematic_resample), key_cases=_RESAMPLING_KEY),
+    "localization.residual_resampling": dict(
+        same_step=(_resampling.residual_resample, _resampling._residual_counts_in_blocks),
+        key_cases=_RESAMPLING_KEY),
+    "localization.rsr_resampling": dict(
+        same_step=(_resampling.rsr_counts_vectorised, _resampling.rsr_resample), key_cases=_RESAMPLING_KEY),
+    "localization.particle_weights": dict(key_cases=("far", "two lines", "random")),
+})

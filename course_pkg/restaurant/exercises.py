@@ -283,3 +283,17 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"restaurant": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package functions behind each reference (calling them is
+# ``used_reference``) and the key-idea cases.
+from course_pkg.checker import with_grading  # noqa: E402
+from course_pkg.restaurant import graph as _graph  # noqa: E402
+
+EXERCISES = with_grading(EXERCISES, {
+    "restaurant.dijkstra": dict(same_step=(dijkstra, _graph.route),
+                                key_cases=("detour", "directed", "0 means no edge", "metric graph", "random")),
+    "restaurant.shortest_path": dict(same_step=(_graph.route,)),
+    "restaurant.auction": dict(same_step=(auction,), key_cases=("not optimal", "leaves the market", "ranks",
+                                                                "more robots", "random")),
+})

@@ -137,3 +137,13 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"shaping": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package functions behind each reference (calling them is
+# ``used_reference``).
+from course_pkg.checker import with_grading  # noqa: E402
+
+EXERCISES = with_grading(EXERCISES, {
+    "shaping.robust_multimode": dict(same_step=(robust_shaper, convolve_shapers)),
+    "shaping.shaped_derivative": dict(same_step=(shape,)),
+})
