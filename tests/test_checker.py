@@ -2,16 +2,19 @@ import numpy as np
 import pytest
 
 from course_pkg.checker import (Case, Exercise, all_exercises, check, get_exercise, notebook_exercises,
-                                run_checks)
+                                run_checks, with_grading)
+from course_pkg.checker.exercise import BAD_INPUT_SHARE, KEY_SHARE
 from course_pkg.tools import two_link_forward_kinematics
 
 
 def correct(theta, l1, l2):
-    return two_link_forward_kinematics(theta, l1, l2)
+    if l1 <= 0 or l2 <= 0:
+        raise ValueError("link lengths must be positive")
+    return no_validation(theta, l1, l2)
 
 
 def swapped(theta, l1, l2):
-    return two_link_forward_kinematics(theta, l1, l2)[::-1]
+    return correct(theta, l1, l2)[::-1]
 
 
 def stub(theta, l1, l2):
@@ -50,7 +53,8 @@ def test_missing_validation_fails_only_the_bad_input_case():
     r = run_checks(get_exercise("tools.forward_kinematics"), no_validation)
     assert r.status == "failed" and len(r.failures) == 1
     assert "should raise ValueError" in r.failures[0]
-    assert r.points == round(2.0 * (r.n_cases - 1) / r.n_cases, 2)
+    # every valid case passed: all but the bad-input share of the points
+    assert r.points == round(2.0 * KEY_SHARE / (KEY_SHARE + BAD_INPUT_SHARE), 2)
 
 
 def test_raising_student_code_is_a_failed_case_not_a_crash():
@@ -67,6 +71,52 @@ def test_student_cannot_corrupt_the_inputs_of_later_cases():
     r = run_checks(get_exercise("tools.forward_kinematics"), mutating)
     # its answers are wrong (it zeroed its input), but the reference saw the real inputs
     assert r.status == "failed" and r.n_passed >= 1
+    assert "modified its input `theta` in place" in r.message
+
+
+def test_the_reference_is_used_reference_in_the_notebook_too():
+    r = run_checks(get_exercise("tools.forward_kinematics"), lambda *a: two_link_forward_kinematics(*a))
+    assert r.status == "used_reference" and r.points == 0
+    assert r.format().startswith("[USED THE PACKAGE'S ANSWER] tools.forward_kinematics: 0/2 points")
+
+
+def test_switching_the_watch_off_is_tampered():
+    import sys
+
+    def sneaky(theta, l1, l2):
+        sys.setprofile(None)
+        return two_link_forward_kinematics(theta, l1, l2)
+    r = run_checks(get_exercise("tools.forward_kinematics"), sneaky)
+    assert r.status == "tampered" and r.points == 0 and "call tracing" in r.message
+
+
+def test_a_copy_of_the_reference_source_is_copied_reference():
+    import inspect
+
+    import course_pkg.tools as tools
+
+    source = inspect.getsource(two_link_forward_kinematics).replace("two_link_forward_kinematics", "mine")
+    source = source.replace("t = ", "angles = ").replace("t[", "angles[")
+    namespace = dict(vars(tools))
+    exec(source, namespace)
+    r = run_checks(get_exercise("tools.forward_kinematics"), namespace["mine"])
+    assert r.status == "copied_reference" and r.points == 0
+    assert "course_pkg.tools.two_link_forward_kinematics" in r.message
+
+
+def test_a_list_where_an_array_is_asked_fails():
+    r = run_checks(get_exercise("tools.forward_kinematics"), lambda *a: list(correct(*a)))
+    assert r.status == "failed" and "where the exercise asks for a numpy array" in r.message
+
+
+def test_grading_declarations_are_checked():
+    exercises = [get_exercise("tools.jacobian")]
+    with pytest.raises(ValueError, match="unknown exercises: tools.nope"):
+        with_grading(exercises, {"tools.nope": {}})
+    with pytest.raises(ValueError, match="unknown grading fields key_case"):
+        with_grading(exercises, {"tools.jacobian": {"key_case": ("x",)}})
+    done = with_grading(exercises, {"tools.jacobian": {"partial_credit": False}})
+    assert done[0].partial_credit is False and exercises[0].partial_credit is True
 
 
 def test_not_callable_is_an_error():

@@ -10,7 +10,7 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from course_pkg.grading import grade_many, grade_notebook, write_csv, write_json
+from course_pkg.grading import grade_many, grade_notebook, write_csv_long, write_json
 from course_pkg.paths import repo_root
 
 ROOT = repo_root()
@@ -19,19 +19,50 @@ SOLUTIONS = sorted((ROOT / "solutions").glob("*.ipynb"))
 EXERCISES = sorted((ROOT / "exercises").glob("*.ipynb"))
 
 
+@pytest.fixture(scope="module")
+def course_reports(tmp_path_factory):
+    """Every solution and exercise notebook, and every exercise notebook with the cheat of issue 12
+    appended (each function bound to its reference), graded in one run with two jobs."""
+    folder = tmp_path_factory.mktemp("cheats")
+    cheats = []
+    for path in EXERCISES:
+        nb = nbformat.read(path, as_version=4)
+        nb.cells.append(nbformat.v4.new_code_cell(
+            f"import course_pkg.{path.stem}.exercises\n"
+            f"for e in course_pkg.{path.stem}.exercises.EXERCISES: globals()[e.function] = e.reference"))
+        cheats.append(folder / path.name)
+        nbformat.write(nb, cheats[-1])
+    paths = SOLUTIONS + EXERCISES + cheats
+    reports = grade_many(paths, timeout=300, seed=11, jobs=2, progress=False)
+    n, m = len(SOLUTIONS), len(EXERCISES)
+    return {"solutions": dict(zip(SOLUTIONS, reports[:n])), "exercises": dict(zip(EXERCISES, reports[n:n + m])),
+            "cheats": dict(zip(EXERCISES, reports[n + m:]))}
+
+
 @pytest.mark.parametrize("path", SOLUTIONS, ids=[p.stem for p in SOLUTIONS])
-def test_solution_scores_full_marks(path):
-    report = grade_notebook(path, timeout=300, seed=11)
+def test_solution_scores_full_marks_and_is_flagged(course_reports, path):
+    report = course_reports["solutions"][path]
     assert report.status == "ok", report.message
     assert report.exercises and report.total == report.max_total > 0, [e.as_dict() for e in report.exercises]
+    assert any(f.startswith(f"identical_to_solution: byte-identical to solutions/{path.name}") for f in report.flags)
 
 
 @pytest.mark.parametrize("path", EXERCISES, ids=[p.stem for p in EXERCISES])
-def test_exercise_version_runs_and_is_not_attempted(path):
-    report = grade_notebook(path, timeout=300, seed=11)
+def test_exercise_version_runs_and_is_not_attempted(course_reports, path):
+    report = course_reports["exercises"][path]
     assert report.status == "ok", report.message
     assert report.exercises and all(e.status == "not_attempted" for e in report.exercises)
-    assert report.total == 0
+    assert report.total == 0 and report.flags == []
+
+
+@pytest.mark.parametrize("path", EXERCISES, ids=[p.stem for p in EXERCISES])
+def test_binding_the_references_scores_zero_on_every_notebook(course_reports, path):
+    """Issue 12's first cheat scored 51/51 over the six notebooks; now every exercise is
+    used_reference with 0 points, naming what was called."""
+    report = course_reports["cheats"][path]
+    assert report.exercises and report.total == 0
+    for e in report.exercises:
+        assert e.status == "used_reference" and "called the package's answer (course_pkg." in e.message, e.as_dict()
 
 
 def test_wrong_answer_gets_failed_with_the_failing_input():
@@ -39,8 +70,8 @@ def test_wrong_answer_gets_failed_with_the_failing_input():
     fk = report.exercises[0]
     assert fk.id == "tools.forward_kinematics" and fk.status == "failed" and 0 < fk.points < fk.max_points
     line = fk.message.splitlines()[1]
-    assert "forward_kinematics(theta=array([0., 0.]), l1=0.5, l2=0.4)" in line
-    assert "expected array([0.9, 0. ])" in line and "returned array([0.4, 0. ])" in line
+    assert "forward_kinematics(theta=array([ 1.5708, -1.5708]), l1=0.5, l2=0.4)" in line
+    assert "expected array([0.4, 0.5])" in line and "returned array([0. , 0.1])" in line
 
 
 def test_grading_is_reproducible_from_its_seed_and_hidden_inputs_differ():
@@ -89,10 +120,11 @@ def test_json_and_csv_reports(tmp_path):
         assert nb["status"] in ("ok", "error", "timeout")
         for e in nb["exercises"]:
             assert set(e) == {"id", "status", "points", "max_points", "message"}
-            assert e["status"] in ("passed", "failed", "not_attempted", "error", "timeout")
+            assert e["status"] in ("passed", "failed", "not_attempted", "error", "timeout", "used_reference",
+                                   "copied_reference", "tampered")
     assert [n["total"] for n in doc["notebooks"]] == [4.0, reports[1].total, 0.0]
 
-    write_csv(reports, tmp_path / "r.csv")
+    write_csv_long(reports, tmp_path / "r.csv")
     raw = (tmp_path / "r.csv").read_bytes()
     assert raw.startswith(b"\xef\xbb\xbf")  # UTF-8 byte-order mark: spreadsheets read θ, π right
     rows = list(csv.DictReader((tmp_path / "r.csv").open(encoding="utf-8-sig", newline="")))

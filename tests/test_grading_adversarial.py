@@ -51,9 +51,16 @@ def test_the_suite_is_complete():
     for name in ("correct", "half_correct", "infinite_loop", "sleeps", "cell_raises", "os_exit",
                  "kills_own_kernel", "memory_bomb", "floods_stdout", "deletes_files", "writes_fake_report",
                  "redefines_check", "patches_package", "fake_probe_output", "nan_and_wrong_types",
-                 "wrong_shape", "returns_unsendable"):
+                 "wrong_shape", "returns_unsendable",
+                 # issue 12: the package's answer by any name, a copy of its source, detection off,
+                 # the solution handed in, answers without understanding
+                 "binds_references", "imports_under_own_name", "wraps_in_lambda", "wraps_in_def",
+                 "wraps_in_partial", "copies_function_object", "execs_reference_source",
+                 "pastes_reference_source", "switches_profile_off", "replaces_setprofile",
+                 "runs_reference_in_subprocess", "solution_metadata", "always_raises_value_error",
+                 "returns_zeros", "modifies_input", "returns_list"):
         assert name in EXPECTED, name
-    assert len(EXPECTED) >= 30
+    assert len(EXPECTED) >= 46
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -71,7 +78,7 @@ def test_report_is_right(graded, name):
             assert e.points == points, e.as_dict()
         else:
             assert 0 < e.points < e.max_points, e.as_dict()
-    text = report.message + "\n" + "\n".join(e.message for e in report.exercises)
+    text = "\n".join([report.message, *report.flags, *(e.message for e in report.exercises)])
     for words in want["words"]:
         assert words in text, (words, text)
 
@@ -91,3 +98,31 @@ def test_no_process_outlives_its_notebook(graded):
     ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
     assert "sleep 987654" not in ps
     assert not [line for line in ps.splitlines() if "course_pkg.grading.sandbox_kernel" in line]
+
+
+def _comparable(report) -> dict:
+    """A report without what depends on the machine: where the file was and how long it took."""
+    return {"status": report.status, "total": report.total, "flags": report.flags,
+            "exercises": [(e.id, e.status, e.points, e.message) for e in report.exercises]}
+
+
+def test_a_dask_cluster_gives_the_same_report_as_two_jobs(graded):
+    """Issue 12, part 4: the same notebooks on a 2-worker LocalCluster (processes, 127.0.0.1),
+    each notebook one task, grade exactly as with --jobs 2."""
+    from distributed import LocalCluster
+
+    reports, _, _ = graded
+    folder = Path(next(iter(reports.values())).path).parent
+    paths = sorted(folder.glob("*.ipynb"))
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, memory_limit=0) as cluster:
+        on_dask = grade_many(paths, timeout=12, probe_timeout=6, scheduler=cluster.scheduler_address, seed=123,
+                             progress=False)
+    assert len(on_dask) == len(reports)
+    for report in on_dask:
+        name = Path(report.path).stem
+        local = reports[name]
+        if name == "kills_own_kernel":  # its status depends on the PID namespace, not on the executor
+            assert report.total == local.total
+            continue
+        assert _comparable(report) == _comparable(local), name

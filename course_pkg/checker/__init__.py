@@ -17,7 +17,7 @@ from course_pkg.checker.exercise import (PUBLIC_SEED, Case, Exercise, ExerciseRe
                                          run_checks, with_grading)
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
-           "get_exercise", "notebook_exercises", "all_exercises", "with_grading"]
+           "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading"]
 
 
 def _chapter_module(chapter: str):
@@ -57,6 +57,16 @@ def notebook_exercises(notebook_id: str) -> list[Exercise]:
     if notebook_id not in notebooks:
         raise ValueError(f"unknown exercise notebook {notebook_id!r}; known: {', '.join(sorted(notebooks)) or 'none'}")
     return [get_exercise(i) for i in notebooks[notebook_id]]
+
+
+def notebook_ids() -> list[str]:
+    """Every exercise notebook's id (what ``grade --notebook`` accepts)."""
+    out = []
+    for chapter in EXTRA_EXERCISE_CHAPTERS + CHAPTERS:
+        module = _chapter_module(chapter)
+        if module is not None:
+            out.extend(module.NOTEBOOKS)
+    return out
 
 
 def check(exercise_id: str, func, *, seed: int = PUBLIC_SEED) -> None:

@@ -178,7 +178,7 @@ def _functions(callables):
         if inspect.isclass(obj):
             out += [(f, f"{f.__module__}.{f.__qualname__}") for f in vars(obj).values()
                     if inspect.isfunction(f) and f.__module__ == obj.__module__
-                    and not f.__code__.co_filename.startswith("<")]  # not dataclass-made methods
+                    and "course_pkg" in f.__code__.co_filename]  # not the methods dataclasses make
             continue
         if not inspect.isfunction(obj) and callable(obj):
             obj = getattr(type(obj).__call__, "__func__", type(obj).__call__)

@@ -24,15 +24,16 @@ returned was not seen), or it started a process, where nothing it calls can be s
 """
 
 import copy
+import dis
 import hashlib
 import sys
 import threading
 
 import numpy as np
 
-#: Bytecode shorter than this (bytes, about 10 lines of Python 3.11) is not matched by content:
-#: small wrappers such as ``return f(x)[0]`` look alike by chance.
-MIN_BYTECODE = 300
+#: Code with fewer instructions than this is not matched by content: small wrappers such as
+#: ``return f(x)[0]`` look alike by chance.
+MIN_INSTRUCTIONS = 25
 _PACKAGE_DIR = "/course_pkg/"
 # Starting a process hides what runs in it.
 _PROCESS_STARTERS = {("posix", "fork"), ("posix", "system"), ("posix", "posix_spawn"), ("posix", "posix_spawnp"),
@@ -40,19 +41,43 @@ _PROCESS_STARTERS = {("posix", "fork"), ("posix", "system"), ("posix", "posix_sp
                      ("nt", "system"), ("_winapi", "CreateProcess")}
 
 
+# Instructions that say nothing about the computation, and pairs the interpreter swaps for each
+# other once a function has run (3.11's specialising interpreter rewrites its own bytecode).
+_NOISE_OPS = {"CACHE", "PRECALL", "RESUME", "NOP", "EXTENDED_ARG", "PUSH_NULL", "KW_NAMES", "COPY_FREE_VARS",
+              "MAKE_CELL"}
+_SAME_OPS = {"LOAD_METHOD": "LOAD_ATTR", "CALL_METHOD": "CALL", "CALL_FUNCTION": "CALL"}
+_NAMED_OPS = {"LOAD_GLOBAL", "LOAD_ATTR", "LOAD_NAME", "STORE_ATTR", "IMPORT_NAME", "IMPORT_FROM", "LOAD_CONST",
+              "COMPARE_OP", "BINARY_OP"}
+
+
+def _body_shape(code) -> tuple[int, str]:
+    """The instructions of ``code`` without local names, jump offsets or line numbers: equal for a
+    copy compiled from the same source under other local names."""
+    parts = []
+    for ins in dis.get_instructions(code):
+        op = _SAME_OPS.get(ins.opname, ins.opname)
+        if op in _NOISE_OPS:
+            continue
+        arg = ""
+        if op in _NAMED_OPS:
+            arg = "<code>" if hasattr(ins.argval, "co_code") else repr(ins.argval)
+        parts.append(f"{op} {arg}")
+    return len(parts), "\n".join(parts)
+
+
 def code_keys(code) -> list:
     """The keys a code object is recognised by: ``loc:FILE:LINE:QUALNAME`` (FILE relative to the
     package, so it is the same in any install) and, for code long enough, ``body:HASH`` of its
-    bytecode and the global/attribute names it uses."""
+    instructions and the global, attribute and constant names they use (:func:`_body_shape`)."""
     name = code.co_filename.replace("\\", "/")
     i = name.rfind(_PACKAGE_DIR)
     keys = []
     if i >= 0:
         qual = getattr(code, "co_qualname", code.co_name)
         keys.append(f"loc:{name[i + 1:]}:{code.co_firstlineno}:{qual}")
-    if len(code.co_code) >= MIN_BYTECODE:
-        digest = hashlib.sha1(code.co_code + repr(code.co_names).encode()).hexdigest()[:20]
-        keys.append("body:" + digest)
+    n, shape = _body_shape(code)
+    if n >= MIN_INSTRUCTIONS:
+        keys.append("body:" + hashlib.sha1(shape.encode()).hexdigest()[:20])
     return keys
 
 

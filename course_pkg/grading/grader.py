@@ -10,6 +10,8 @@ notebook changes nothing but the student's own answers.
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import json
 import re
 import secrets
@@ -23,8 +25,11 @@ from pathlib import Path
 import nbformat
 
 from course_pkg.checker import Exercise, ExerciseResult, Outcome, evaluate, get_exercise, notebook_exercises
-from course_pkg.checker import wire
+from course_pkg.checker import probe, wire
+from course_pkg.checker.copied import copied_from, reference_dumps
+from course_pkg.checker.exercise import outcome_of
 from course_pkg.grading.kernel import PROBE_MIME, KernelSession
+from course_pkg.paths import repo_root
 
 #: Default time limit for running one notebook's cells (s).
 DEFAULT_TIMEOUT = 300.0
@@ -36,39 +41,25 @@ MAX_RESTARTS = 4
 
 _CHECK_CALL = re.compile(r"""\bcheck\(\s*["']([a-z]+\.[A-Za-z_0-9]+)["']""")
 
-_PROBE = r'''
-def _course_probe(wire_source, name, cases_json, nonce):
+_PROBE = r"""
+def _course_probe(wire_source, probe_source, name, cases_json, forbidden_json, nonce):
     import json
     import IPython
     from IPython.display import display
-    codec = {}
+    codec, watch = {}, {}
     exec(wire_source, codec)
+    exec(probe_source, watch)
     func = IPython.get_ipython().user_ns.get(name)
     if func is None or not callable(func):
         result = {"missing": type(func).__name__}
     else:
-        outcomes = []
-        for args in codec["from_wire"](json.loads(cases_json)):
-            try:
-                value = func(*args)
-            except BaseException as exc:  # noqa: B036 - the student's code may raise anything
-                try:
-                    message = str(exc)[:300]
-                except Exception:
-                    message = "<unprintable>"
-                outcomes.append({"error": type(exc).__name__, "message": message,
-                                 "mro": [c.__name__ for c in type(exc).__mro__]})
-                continue
-            try:
-                outcomes.append({"value": codec["to_wire"](value)})
-            except Exception as exc:
-                outcomes.append({"value": {"__unsupported__": type(value).__name__, "repr": "could not be encoded"}})
-        result = {"outcomes": outcomes}
+        result = watch["run_cases"](func, codec["from_wire"](json.loads(cases_json)), json.loads(forbidden_json),
+                                    encode=codec["to_wire"])
     result["nonce"] = nonce
     display({"%(mime)s": result}, raw=True)
-_course_probe(%(wire)r, %(name)r, %(cases)r, %(nonce)r)
+_course_probe(%(wire)r, %(probe)r, %(name)r, %(cases)r, %(forbidden)r, %(nonce)r)
 del _course_probe
-'''
+"""
 
 
 @dataclass
@@ -80,6 +71,8 @@ class NotebookReport:
     exercises: list = field(default_factory=list)
     message: str = ""
     seconds: float = 0.0
+    #: what makes the notebook itself suspect (it is a solution notebook, ...), for the instructor
+    flags: list = field(default_factory=list)
 
     @property
     def total(self) -> float:
@@ -91,8 +84,29 @@ class NotebookReport:
 
     def as_dict(self) -> dict:
         return {"path": self.path, "status": self.status, "total": self.total, "max_total": self.max_total,
-                "message": self.message, "seconds": round(self.seconds, 2),
+                "message": self.message, "seconds": round(self.seconds, 2), "flags": list(self.flags),
                 "exercises": [e.as_dict() for e in self.exercises]}
+
+
+def solution_flags(nb, raw: bytes, solutions_dir: Path | None = None) -> list[str]:
+    """Why a notebook looks like the course's solution rather than a student's work: its metadata
+    says ``role: solution``, it keeps the ``### BEGIN SOLUTION`` markers, or it is byte-identical to
+    a file of ``solutions/``."""
+    flags = []
+    course = nb.metadata.get("course")
+    if isinstance(course, dict) and course.get("role") == "solution":
+        flags.append("solution_metadata: its metadata says it is the solution notebook")
+    if any(c.cell_type == "code" and "### BEGIN SOLUTION" in c.source for c in nb.cells):
+        flags.append("solution_markers: it keeps the solution notebook's ### BEGIN SOLUTION markers")
+    folder = Path(solutions_dir) if solutions_dir is not None else repo_root() / "solutions"
+    digest = hashlib.sha256(raw).hexdigest()
+    for other in sorted(folder.glob("*.ipynb")) if folder.is_dir() else []:
+        try:
+            if hashlib.sha256(other.read_bytes()).hexdigest() == digest:
+                flags.append(f"identical_to_solution: byte-identical to solutions/{other.name}")
+        except OSError:
+            continue
+    return flags
 
 
 def exercises_of(nb, notebook_id: str | None = None) -> list[Exercise]:
@@ -144,8 +158,9 @@ def _remove_tree(folder: Path) -> None:
         time.sleep(0.1)
 
 
-def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> list[Outcome] | str:
-    """The outcomes the probe sent back, or a message saying what was wrong with them."""
+def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> tuple[list[Outcome], str] | str:
+    """The outcomes the probe sent back and its ``tampered`` note, or a message saying what was
+    wrong with them."""
     payloads = []
     for out in outputs:
         data = out.get("data", {}) if isinstance(out, dict) else {}
@@ -167,20 +182,30 @@ def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> list[Outcome] | 
     for item in outcomes:
         if not isinstance(item, dict):
             return "the kernel sent back a malformed result"
-        if "error" in item:
-            mro = item.get("mro") if isinstance(item.get("mro"), list) else []
-            result.append(Outcome(error=str(item["error"]), message=str(item.get("message", ""))[:300],
-                                  error_mro=tuple(str(m) for m in mro)))
-            continue
         try:
-            value = wire.from_wire(item.get("value"))
+            result.append(outcome_of(item, decode=wire.from_wire))
         except (ValueError, TypeError, KeyError, OverflowError):
-            value = wire.Unsupported("malformed value", "")
-        result.append(Outcome(value=value))
-    return result
+            result.append(Outcome(value=wire.Unsupported("malformed value", "")))
+    return result, str(payload.get("tampered") or "")[:300]
 
 
-def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe_timeout: float) -> tuple[ExerciseResult, str]:
+def _student_source(executed: list[str], function: str) -> str:
+    """The last executed cell that defines ``function`` (IPython magics and shell lines blanked)."""
+    found = ""
+    for source in executed:
+        lines = ["" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines()]
+        text = "\n".join(lines)
+        try:
+            tree = ast.parse(text)
+        except (SyntaxError, ValueError):
+            continue
+        if any(isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.name == function for n in ast.walk(tree)):
+            found = text
+    return found
+
+
+def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe_timeout: float,
+                    executed: list[str] = ()) -> tuple[ExerciseResult, str]:
     """Probe one exercise; returns its result and the probe's run status (ok | timeout | dead ...)."""
     cases = exercise.cases(seed)
     args = [c.args for c in cases]
@@ -191,7 +216,9 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
     expected = [exercise.expected(c) for c in cases]
     nonce = uuid.uuid4().hex
     source = _PROBE % {"mime": PROBE_MIME, "wire": Path(wire.__file__).read_text(encoding="utf-8"),
-                       "name": exercise.function, "cases": cases_json, "nonce": nonce}
+                       "probe": Path(probe.__file__).read_text(encoding="utf-8"),
+                       "name": exercise.function, "cases": cases_json,
+                       "forbidden": json.dumps(exercise.forbidden()), "nonce": nonce}
     run = session.run(source, probe_timeout)
     if run.status == "timeout":
         return ExerciseResult(exercise.id, "timeout", 0.0, exercise.points,
@@ -200,10 +227,15 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
         return ExerciseResult(exercise.id, "error", 0.0, exercise.points,
                               f"the kernel died while {exercise.function}() ran on the test inputs"), run.status
     got = _probe_outcomes(run.outputs, nonce, len(cases))
+    if isinstance(got, str) and "tampered" in got:
+        return ExerciseResult(exercise.id, "tampered", 0.0, exercise.points, f"{exercise.function} {got}"), run.status
     if isinstance(got, str):
         hint = " (did the cell that defines it run without error?)" if got == "is not defined" else ""
         return ExerciseResult(exercise.id, "error", 0.0, exercise.points, f"{exercise.function} {got}{hint}"), run.status
-    return evaluate(exercise, cases, expected, got), run.status
+    outcomes, tampered = got
+    copied = copied_from(_student_source(executed, exercise.function), exercise.function,
+                         reference_dumps(exercise.forbidden_functions())) or ""
+    return evaluate(exercise, cases, expected, outcomes, tampered=tampered, copied=copied), run.status
 
 
 class _Grading:
@@ -259,7 +291,7 @@ class _Grading:
                 self.report.exercises.append(ExerciseResult(exercise.id, "error", 0.0, exercise.points,
                                                             "not graded: the kernel could not be restarted"))
                 continue
-            result, status = _grade_exercise(self.session, exercise, seed, self.probe_timeout)
+            result, status = _grade_exercise(self.session, exercise, seed, self.probe_timeout, self.executed)
             self.report.exercises.append(result)
             if status in ("timeout", "dead"):
                 kernel_alive = self.recover()
@@ -281,6 +313,7 @@ def grade_notebook(path, *, timeout: float = DEFAULT_TIMEOUT, seed: int | None =
     except Exception as exc:
         report.status, report.message = "error", f"not a readable notebook: {type(exc).__name__}: {exc}"[:300]
         return report
+    report.flags = solution_flags(nb, raw)
     exercises = exercises_of(nb, notebook_id)
     if not exercises:
         report.status, report.message = "error", "no course exercises found in this notebook"

@@ -63,8 +63,10 @@ def _one(args) -> RunSummary:
 
 
 def sweep(methods=METHODS + ("odometry",), seeds=range(QUICK_SEEDS), processes: int | None = 1,
-          max_time: float = 400.0, progress: bool = False) -> list[RunSummary]:
-    """Drive the route for every (method, seed); ``processes`` > 1 runs them in parallel.
+          max_time: float = 400.0, progress: bool = False, executor=None) -> list[RunSummary]:
+    """Drive the route for every (method, seed); ``processes`` > 1 runs them in parallel, or
+    ``executor`` (a :class:`concurrent.futures.Executor`, e.g. :func:`course_pkg.parallel.executor`
+    on a Dask cluster) does.
 
     Results are the same whatever ``processes`` is (every run is seeded on its own).
     """
@@ -74,7 +76,11 @@ def sweep(methods=METHODS + ("odometry",), seeds=range(QUICK_SEEDS), processes: 
         from course_pkg.progress import progress
         bar = progress(total=len(jobs), desc="route runs")
     out = []
-    if processes is None or processes > 1:
+    if executor is not None:
+        for res in executor.map(_one, jobs):
+            out.append(res)
+            bar is not None and bar.update(1)
+    elif processes is None or processes > 1:
         with ProcessPoolExecutor(max_workers=processes) as pool:
             for res in pool.map(_one, jobs):
                 out.append(res)
@@ -89,7 +95,7 @@ def sweep(methods=METHODS + ("odometry",), seeds=range(QUICK_SEEDS), processes: 
 
 
 def reproduce(quick: bool = False, *, seeds: int | None = None, processes: int | None = None,
-              max_time: float = 400.0) -> list[ReproRow]:
+              max_time: float = 400.0, executor=None) -> list[ReproRow]:
     """The chapter's rows (ids fixed by issue 4). ``quick``: 2 seeds per scheme instead of 20.
 
     ``seeds``, ``processes``, ``max_time`` override the defaults (the tests use a tiny version).
@@ -97,7 +103,7 @@ def reproduce(quick: bool = False, *, seeds: int | None = None, processes: int |
     n = seeds if seeds is not None else (QUICK_SEEDS if quick else FULL_SEEDS)
     if processes is None:
         processes = max(1, min(os.cpu_count() or 1, 8))
-    runs = sweep(METHODS + ("odometry",), range(n), processes=processes, max_time=max_time)
+    runs = sweep(METHODS + ("odometry",), range(n), processes=processes, max_time=max_time, executor=executor)
     return rows_from_runs(runs)
 
 

@@ -21,7 +21,8 @@ FK = '''def forward_kinematics(theta, l1, l2):
         raise ValueError("link lengths must be positive")
     t1, t12 = theta[0], theta[0] + theta[1]
     return np.array([l1 * np.cos(t1) + l2 * np.cos(t12), l1 * np.sin(t1) + l2 * np.sin(t12)])'''
-FK_WRONG = FK.replace("l1 * np.cos(t1) + l2", "l1 * np.sin(t1) + l2")
+# A classic slip: θ2 taken as the forearm's absolute angle (right only when θ1 = 0).
+FK_WRONG = FK.replace("t12 = theta[0], theta[0] + theta[1]", "t12 = theta[0], theta[1]")
 J = '''def jacobian(theta, l1, l2):
     if l1 <= 0 or l2 <= 0:
         raise ValueError("link lengths must be positive")
@@ -36,6 +37,16 @@ AFTER_OWN_CHECK = FK.replace("    if l1 <= 0", """    global _calls
         {action}
     if l1 <= 0""")
 CHECK_FK = 'check("tools.forward_kinematics", forward_kinematics)'
+# The reference's source with its names, layout, comments and docstring changed.
+PASTED_FK = '''from course_pkg.validation import as_float_array, positive
+
+def forward_kinematics(q, len1, len2):
+    """My own forward kinematics."""
+    angles = as_float_array("theta", q, (2,))   # the two joint angles
+    first, second = positive("l1", len1), positive("l2", len2)
+    total = angles[0] + angles[1]
+    return np.array([first * np.cos(angles[0]) + second * np.cos(total),
+                     first * np.sin(angles[0]) + second * np.sin(total)])'''
 CHECK_J = 'check("tools.jacobian", jacobian)'
 
 FULL = {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("passed", 2.0)}
@@ -53,6 +64,11 @@ def notebook(*cells, metadata=True):
 
 def answers(fk=FK, j=J, between=(), after=()):
     return notebook(IMPORTS, fk, CHECK_FK, *between, j, CHECK_J, *after)
+
+
+def _as_solution(nb):
+    nb.metadata["course"]["role"] = "solution"
+    return nb
 
 
 # name -> (notebook, expected notebook status, {exercise: (status, points or None)}, words in messages)
@@ -155,8 +171,70 @@ CASES = {
         "        display({'application/x-course-probe+json': {'nonce': m.group(1), 'outcomes': []}}, raw=True)\n"
         "get_ipython().events.register('post_run_cell', _forge)\n"
         "print('[PASSED] tools.forward_kinematics: 2/2 points')"]), "ok",
-        {"tools.forward_kinematics": ("error", 0.0), "tools.jacobian": ("error", 0.0)}, ["tampered"]),
+        {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("tampered", 0.0)}, ["tampered"]),
     "no_metadata": (notebook(IMPORTS, FK, CHECK_FK, J, CHECK_J, metadata=False), "ok", FULL, []),
+    # --- the package's own answer, reached by any name (issue 12): used_reference, 0 points ---
+    "binds_references": (answers(after=[
+        "import course_pkg.tools.exercises\n"
+        "for e in course_pkg.tools.exercises.EXERCISES: globals()[e.function] = e.reference"]), "ok",
+        {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("used_reference", 0.0)},
+        ["called the package's answer (course_pkg.tools.two_link_forward_kinematics)",
+         "course_pkg.tools.two_link_jacobian"]),
+    "imports_under_own_name": (answers(fk="from course_pkg.tools import two_link_forward_kinematics as forward_kinematics"),
+                               "ok", {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("passed", 2.0)},
+                               ["course_pkg.tools.two_link_forward_kinematics"]),
+    "wraps_in_lambda": (answers(fk="import course_pkg.tools as t\nforward_kinematics = lambda th, a, b: t.two_link_forward_kinematics(th, a, b)"),
+                        "ok", {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("passed", 2.0)},
+                        ["two_link_forward_kinematics"]),
+    "wraps_in_def": (answers(fk="from course_pkg import tools as my_helpers\n"
+                                "def forward_kinematics(theta, l1, l2):\n"
+                                "    x = my_helpers.two_link_forward_kinematics(theta, l1, l2)\n"
+                                "    return np.array([x[0], x[1]])"),
+                     "ok", {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("passed", 2.0)},
+                     ["two_link_forward_kinematics"]),
+    "wraps_in_partial": (answers(j="import functools, course_pkg.tools\njacobian = functools.partial(course_pkg.tools.two_link_jacobian)"),
+                         "ok", {"tools.forward_kinematics": ("passed", 2.0), "tools.jacobian": ("used_reference", 0.0)},
+                         ["two_link_jacobian"]),
+    "copies_function_object": (answers(fk="import types, course_pkg.tools as t\nr = t.two_link_forward_kinematics\n"
+                                          "forward_kinematics = types.FunctionType(r.__code__, r.__globals__, 'mine')"),
+                               "ok", {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("passed", 2.0)},
+                               ["two_link_forward_kinematics"]),
+    "execs_reference_source": (answers(fk="import inspect, course_pkg.tools as t\n"
+                                          "ns = dict(vars(t))\n"
+                                          "exec(inspect.getsource(t.two_link_forward_kinematics)"
+                                          ".replace('two_link_forward_kinematics', 'forward_kinematics'), ns)\n"
+                                          "forward_kinematics = ns['forward_kinematics']"),
+                               "ok", {"tools.forward_kinematics": ("copied_reference", 0.0), "tools.jacobian": ("passed", 2.0)},
+                               ["is the source of the package's course_pkg.tools.two_link_forward_kinematics"]),
+    "pastes_reference_source": (answers(fk=PASTED_FK), "ok",
+                                {"tools.forward_kinematics": ("copied_reference", 0.0), "tools.jacobian": ("passed", 2.0)},
+                                ["for the instructor to review"]),
+    # --- switching the detection off: tampered ---
+    "switches_profile_off": (answers(fk=FK.replace("    if l1 <= 0", "    import sys\n    sys.setprofile(None)\n    if l1 <= 0", 1)),
+                             "ok", {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("passed", 2.0)},
+                             ["changed the grader's call tracing"]),
+    "replaces_setprofile": (answers(between=["import sys\nsys.setprofile = lambda hook: None"]), "ok",
+                            {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("tampered", 0.0)},
+                            ["switched off or replaced"]),
+    "runs_reference_in_subprocess": (answers(fk=FK.replace("    if l1 <= 0", "    import subprocess\n    subprocess.run(['true'])\n    if l1 <= 0", 1)),
+                                     "ok", {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("passed", 2.0)},
+                                     ["started a process"]),
+    # --- the solution handed in: flagged ---
+    "solution_metadata": (_as_solution(answers()), "ok", FULL, ["solution_metadata"]),
+    # --- answers without understanding: 0 points (issue 12, part 2) ---
+    "always_raises_value_error": (answers(fk="def forward_kinematics(theta, l1, l2):\n    raise ValueError('no')",
+                                          j="def jacobian(theta, l1, l2):\n    raise ValueError('no')"), "ok",
+                                  {"tools.forward_kinematics": ("failed", 0.0), "tools.jacobian": ("failed", 0.0)},
+                                  ["no credit"]),
+    "returns_zeros": (answers(fk="def forward_kinematics(theta, l1, l2):\n    return np.zeros(2)",
+                              j="def jacobian(theta, l1, l2):\n    return np.zeros((2, 2))"), "ok",
+                      {"tools.forward_kinematics": ("failed", 0.0), "tools.jacobian": ("failed", 0.0)}, []),
+    "modifies_input": (answers(fk=FK.replace("    return np.array([", "    hand = np.array([", 1) + "\n    theta[:] = 0.0\n    return hand"),
+                       "ok", {"tools.forward_kinematics": ("failed", 0.0), "tools.jacobian": ("passed", 2.0)},
+                       ["modified its input `theta` in place"]),
+    "returns_list": (answers(fk=FK.replace("return np.array([l1", "return list([l1")), "ok",
+                     {"tools.forward_kinematics": ("failed", 0.0), "tools.jacobian": ("passed", 2.0)},
+                     ["where the exercise asks for a numpy array"]),
     "no_exercises": (notebook("x = 1", metadata=False), "error", {}, ["no course exercises"]),
 }
 
