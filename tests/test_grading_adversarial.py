@@ -6,6 +6,7 @@ the grader must finish, and nothing outside the scratch folders may change."""
 
 import hashlib
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -102,8 +103,10 @@ def test_no_process_outlives_its_notebook(graded):
 
 def _comparable(report) -> dict:
     """A report without what depends on the machine: where the file was and how long it took."""
+    def text(message):  # a returned generator's repr holds its memory address
+        return re.sub(r" at 0x[0-9a-f]+", " at 0x...", message)
     return {"status": report.status, "total": report.total, "flags": report.flags,
-            "exercises": [(e.id, e.status, e.points, e.message) for e in report.exercises]}
+            "exercises": [(e.id, e.status, e.points, text(e.message)) for e in report.exercises]}
 
 
 def test_a_dask_cluster_gives_the_same_report_as_two_jobs(graded):
