@@ -130,6 +130,18 @@ def test_the_printed_line_fit_keeps_at_most_a_quarter():
 @pytest.mark.parametrize("exercise", [e for e in EXERCISES if e.erratum is not None],
                          ids=[e.id for e in EXERCISES if e.erratum is not None])
 def test_every_declared_erratum_is_capped(exercise):
-    result = run_checks(exercise, exercise.erratum)
-    assert result.points <= ERRATUM_CAP * exercise.points, result.message
-    assert "printed form" in result.message or result.points == 0.0, result.message
+    """The printed form's answers, looked up (the erratum may call the reference itself), keep at
+    most 25 %, and the message says why."""
+    table = {}
+    for case in exercise.cases(20261213):
+        outcome = exercise.erratum_outcome(case)
+        table[pickle.dumps(case.args)] = outcome
+
+    def printed(*args):
+        outcome = table[pickle.dumps(args)]
+        if outcome.error:
+            raise ValueError(outcome.message)
+        return outcome.value
+    result = run_checks(exercise, printed)
+    assert result.status == "failed" and result.points <= ERRATUM_CAP * exercise.points, result.message
+    assert "keeps the paper's printed form" in result.message, result.message

@@ -385,8 +385,8 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     notes = []
     kept = [i for i, ec in enumerate(erratum_case) if ec and got[i].error is None and not got[i].hits
             and _matches(exercise, printed[i], got[i])]
-    if kept and share > ERRATUM_CAP:
-        share = ERRATUM_CAP
+    if kept:
+        share = min(share, ERRATUM_CAP)
         notes.append(f"keeps the paper's printed form on {len(kept)} case(s) where it is wrong: "
                      f"at most {ERRATUM_CAP:.0%} of the points")
     if not understood and n_passed:
