@@ -27,19 +27,19 @@ def no_validation(theta, l1, l2):
 
 
 def test_correct_function_passes_with_full_points():
-    r = run_checks(get_exercise("tools.forward_kinematics"), correct)
+    r = run_checks(get_exercise("tools.forward_kinematics"), correct, watch=True)
     assert (r.status, r.points, r.max_points) == ("passed", 2.0, 2.0)
     assert r.n_passed == r.n_cases > 5
 
 
 def test_stub_is_not_attempted():
-    r = run_checks(get_exercise("tools.forward_kinematics"), stub)
+    r = run_checks(get_exercise("tools.forward_kinematics"), stub, watch=True)
     assert r.status == "not_attempted" and r.points == 0
     assert "not attempted yet" in r.message
 
 
 def test_wrong_answer_names_input_expected_and_returned():
-    r = run_checks(get_exercise("tools.forward_kinematics"), swapped)
+    r = run_checks(get_exercise("tools.forward_kinematics"), swapped, watch=True)
     assert r.status == "failed" and 0 <= r.points < 2
     first = r.failures[0]
     assert "forward_kinematics(theta=array([0., 0.]), l1=0.5, l2=0.4)" in first
@@ -50,7 +50,7 @@ def test_wrong_answer_names_input_expected_and_returned():
 
 
 def test_missing_validation_fails_only_the_bad_input_case():
-    r = run_checks(get_exercise("tools.forward_kinematics"), no_validation)
+    r = run_checks(get_exercise("tools.forward_kinematics"), no_validation, watch=True)
     assert r.status == "failed" and len(r.failures) == 1
     assert "should raise ValueError" in r.failures[0]
     # every valid case passed: all but the bad-input share of the points
@@ -60,7 +60,7 @@ def test_missing_validation_fails_only_the_bad_input_case():
 def test_raising_student_code_is_a_failed_case_not_a_crash():
     def broken(theta, l1, l2):
         return theta.undefined_attribute
-    r = run_checks(get_exercise("tools.forward_kinematics"), broken)
+    r = run_checks(get_exercise("tools.forward_kinematics"), broken, watch=True)
     assert r.status == "failed" and "raised AttributeError" in r.failures[0]
 
 
@@ -68,14 +68,14 @@ def test_student_cannot_corrupt_the_inputs_of_later_cases():
     def mutating(theta, l1, l2):
         theta[:] = 0.0
         return correct(theta, l1, l2)
-    r = run_checks(get_exercise("tools.forward_kinematics"), mutating)
+    r = run_checks(get_exercise("tools.forward_kinematics"), mutating, watch=True)
     # its answers are wrong (it zeroed its input), but the reference saw the real inputs
     assert r.status == "failed" and r.n_passed >= 1
     assert "modified its input `theta` in place" in r.message
 
 
 def test_the_reference_is_used_reference_in_the_notebook_too():
-    r = run_checks(get_exercise("tools.forward_kinematics"), lambda *a: two_link_forward_kinematics(*a))
+    r = run_checks(get_exercise("tools.forward_kinematics"), lambda *a: two_link_forward_kinematics(*a), watch=True)
     assert r.status == "used_reference" and r.points == 0
     assert r.format().startswith("[USED THE PACKAGE'S ANSWER] tools.forward_kinematics: 0/2 points")
 
@@ -86,7 +86,7 @@ def test_switching_the_watch_off_is_tampered():
     def sneaky(theta, l1, l2):
         sys.setprofile(None)
         return two_link_forward_kinematics(theta, l1, l2)
-    r = run_checks(get_exercise("tools.forward_kinematics"), sneaky)
+    r = run_checks(get_exercise("tools.forward_kinematics"), sneaky, watch=True)
     assert r.status == "tampered" and r.points == 0 and "call tracing" in r.message
 
 
@@ -99,13 +99,13 @@ def test_a_copy_of_the_reference_source_is_copied_reference():
     source = source.replace("t = ", "angles = ").replace("t[", "angles[")
     namespace = dict(vars(tools))
     exec(source, namespace)
-    r = run_checks(get_exercise("tools.forward_kinematics"), namespace["mine"])
+    r = run_checks(get_exercise("tools.forward_kinematics"), namespace["mine"], watch=True)
     assert r.status == "copied_reference" and r.points == 0
     assert "course_pkg.tools.two_link_forward_kinematics" in r.message
 
 
 def test_a_list_where_an_array_is_asked_fails():
-    r = run_checks(get_exercise("tools.forward_kinematics"), lambda *a: list(correct(*a)))
+    r = run_checks(get_exercise("tools.forward_kinematics"), lambda *a: list(correct(*a)), watch=True)
     assert r.status == "failed" and "where the exercise asks for a numpy array" in r.message
 
 
@@ -120,7 +120,7 @@ def test_grading_declarations_are_checked():
 
 
 def test_not_callable_is_an_error():
-    r = run_checks(get_exercise("tools.forward_kinematics"), 42)
+    r = run_checks(get_exercise("tools.forward_kinematics"), 42, watch=True)
     assert r.status == "error" and "not a function" in r.message
 
 

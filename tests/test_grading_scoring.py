@@ -64,7 +64,7 @@ def _trivial(kind, exercise):
 @pytest.mark.parametrize("kind", ["raises", "zeros", "ones", "input", "constant"])
 @pytest.mark.parametrize("exercise", EXERCISES, ids=IDS)
 def test_an_answer_without_understanding_scores_zero(exercise, kind):
-    result = run_checks(exercise, _trivial(kind, exercise))
+    result = run_checks(exercise, _trivial(kind, exercise), watch=True)
     assert result.points == 0.0, (kind, result.message)
     assert result.status == "failed", result.status
 
@@ -93,7 +93,7 @@ def _disguises(ref):
 @pytest.mark.parametrize("exercise", EXERCISES, ids=IDS)
 def test_the_reference_in_any_disguise_is_used_reference(exercise):
     for how, func in _disguises(exercise.reference).items():
-        result = run_checks(exercise, func)
+        result = run_checks(exercise, func, watch=True)
         assert result.status == "used_reference" and result.points == 0.0, (how, result.status, result.message)
         assert exercise.reference.__name__ in result.message.splitlines()[0], result.message
 
@@ -114,7 +114,7 @@ def test_same_step_functions_are_forbidden_too():
     direct = get_exercise("impedance.regressor")
     from course_pkg.impedance.identification import regressor
 
-    result = run_checks(direct, lambda *a: regressor(*a))
+    result = run_checks(direct, lambda *a: regressor(*a), watch=True)
     assert result.status == "used_reference" and "identification.regressor" in result.message
 
 
@@ -122,7 +122,7 @@ def test_the_printed_line_fit_keeps_at_most_a_quarter():
     from course_pkg.localization.features import fit_line_as_printed
 
     exercise = get_exercise("localization.line_fit")
-    result = run_checks(exercise, fit_line_as_printed)
+    result = run_checks(exercise, fit_line_as_printed, watch=True)
     assert exercise.erratum is not None
     assert 0 <= result.points <= ERRATUM_CAP * exercise.points and result.status == "failed"
 
@@ -142,6 +142,6 @@ def test_every_declared_erratum_is_capped(exercise):
         if outcome.error:
             raise ValueError(outcome.message)
         return outcome.value
-    result = run_checks(exercise, printed)
+    result = run_checks(exercise, printed, watch=True)
     assert result.status == "failed" and result.points <= ERRATUM_CAP * exercise.points, result.message
     assert "keeps the paper's printed form" in result.message, result.message

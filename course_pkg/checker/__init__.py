@@ -75,5 +75,5 @@ def check(exercise_id: str, func, *, seed: int = PUBLIC_SEED) -> None:
     Never raises because of the student's code: a stub that raises ``NotImplementedError`` gets
     "not attempted yet", any other exception is reported as a failed case.
     """
-    result = run_checks(get_exercise(exercise_id), func, seed=seed)
+    result = run_checks(get_exercise(exercise_id), func, seed=seed, watch=True)
     print(result.format())

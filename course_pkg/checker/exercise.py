@@ -408,16 +408,23 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     return ExerciseResult(exercise.id, status, points, exercise.points, "\n".join(lines), n, n_passed, failures)
 
 
-def run_checks(exercise: Exercise, func: Callable, seed: int = PUBLIC_SEED) -> ExerciseResult:
-    """Check ``func`` against the reference in this process (the notebook's instant feedback),
-    watching its calls with the grader's probe (:mod:`course_pkg.checker.probe`)."""
+def run_checks(exercise: Exercise, func: Callable, seed: int = PUBLIC_SEED, *, watch: bool = False) -> ExerciseResult:
+    """Check ``func`` against the reference in this process.
+
+    ``watch=True`` (the notebook's :func:`~course_pkg.checker.check`, as the grader always does)
+    also watches its calls with the grader's probe (:mod:`course_pkg.checker.probe`) and compares
+    its source with the reference's: ``used_reference``, ``copied_reference``, ``tampered``. Without
+    it, only the answers are scored -- what a chapter's own tests need to check a wrong variant
+    built on the reference."""
     if not callable(func):
         return ExerciseResult(exercise.id, "error", 0.0, exercise.points,
                               f"{exercise.function} is a {type(func).__name__}, not a function")
     cases = exercise.cases(seed)
     expected = [exercise.expected(c) for c in cases]
-    result = probe.run_cases(func, [copy.deepcopy(c.args) for c in cases], exercise.forbidden())
+    result = probe.run_cases(func, [copy.deepcopy(c.args) for c in cases], exercise.forbidden() if watch else {})
     got = [outcome_of(item) for item in result["outcomes"]]
+    if not watch:
+        return evaluate(exercise, cases, expected, got)
     copied = ""
     try:
         from course_pkg.checker.copied import copied_from, reference_dumps
