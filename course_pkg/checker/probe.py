@@ -115,6 +115,11 @@ def run_cases(func, cases_args, forbidden: dict, encode=None) -> dict:
     guarded_c = {id(real_setprofile), id(real_settrace)}
     guarded_py = {threading.setprofile.__code__, threading.settrace.__code__}
     state = {"student": False, "tampered": ""}
+    for name in ("setprofile", "settrace"):
+        # A stand-in (a Python wrapper, another builtin) could filter what the hook sees.
+        f = getattr(sys, name)
+        if not (type(f) is type(len) and getattr(f, "__self__", None) is sys and f.__name__ == name):
+            state["tampered"] = f"sys.{name} was replaced before the grader called the function"
     seen = set()
     known = {}  # code object -> the forbidden name it matches, or None
 
@@ -161,7 +166,7 @@ def run_cases(func, cases_args, forbidden: dict, encode=None) -> dict:
         canary()
         real_setprofile(None)
         threading.setprofile(None)
-        if canary_code not in seen and not state["tampered"]:
+        if canary_code not in seen and not state["tampered"]:  # the hook never ran: replaced or off
             state["tampered"] = "the grader's call tracing was switched off or replaced while it ran"
         hits, copies = [], []
         for code in seen:

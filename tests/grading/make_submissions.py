@@ -215,7 +215,7 @@ CASES = {
                              ["changed the grader's call tracing"]),
     "replaces_setprofile": (answers(between=["import sys\nsys.setprofile = lambda hook: None"]), "ok",
                             {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("tampered", 0.0)},
-                            ["switched off or replaced"]),
+                            ["sys.setprofile was replaced"]),
     "runs_reference_in_subprocess": (answers(fk=FK.replace("    if l1 <= 0", "    import subprocess\n    subprocess.run(['true'])\n    if l1 <= 0", 1)),
                                      "ok", {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("passed", 2.0)},
                                      ["started a process"]),
