@@ -128,6 +128,10 @@ def _cmd_grade(args) -> int:
     if args.gradescope:
         write_gradescope(reports, args.gradescope, roster)
     print(summary_table(reports, roster))
+    for r in reports:  # what happened to the notebook itself (a cell raised, the kernel died...)
+        if r.message:
+            line = f"{Path(r.path).name}: {r.message}"
+            print(line if len(line) <= 100 else line[:99] + "…")
     return 0
 
 
