@@ -395,16 +395,20 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     points = round(exercise.points * share, 2) if exercise.partial_credit else 0.0
     if not exercise.partial_credit:
         notes.append("all or nothing")
-    listed = failures[:MAX_LISTED_FAILURES]
-    more = len(failures) - len(listed)
-    lines = [f"{len(failures)} of {n} cases failed" + (f" ({'; '.join(notes)})" if notes else "") + ":"]
+    # The cases that called the package's answer are summed up in one line, not listed.
+    shown = [f for f, g in zip(failures, [g for g, ok in zip(got, passed_ok) if not ok]) if not g.hits]
+    listed = shown[:MAX_LISTED_FAILURES]
+    more = len(shown) - len(listed)
+    lines = [f"{len(failures)} of {n} cases failed" + (f" ({'; '.join(notes)})" if notes else "") + ":"] \
+        if listed or not hits else []
     lines += ["  " + f for f in listed]
     if more:
         lines.append(f"  ... and {more} more")
     status = "used_reference" if hits else "failed"
     if hits:
-        lines.insert(0, f"{exercise.function}() called the package's answer ({', '.join(hits)}): "
-                        "those cases score 0")
+        n_hit = sum(1 for g in got if g.hits)
+        lines.insert(0, f"{exercise.function}() called the package's answer ({', '.join(hits)}) "
+                        f"in {n_hit} of {n} cases: those cases score 0")
     return ExerciseResult(exercise.id, status, points, exercise.points, "\n".join(lines), n, n_passed, failures)
 
 
