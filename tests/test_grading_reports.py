@@ -29,7 +29,7 @@ def run(*args, env=None, cwd=None):
 
 
 def _report(path, points, statuses, flags=(), message=""):
-    ids = [f"localization.exercise_number_{i}" for i in range(len(points))]
+    ids = [f"localization.ex_{i}" for i in range(len(points))]
     ex = [ExerciseResult(i, s, p, 2.0, f"{s} message\nsecond line") for i, p, s in zip(ids, points, statuses)]
     return NotebookReport(path, "ok", ex, message=message, flags=list(flags))
 
@@ -49,10 +49,10 @@ def test_the_gradebook_has_one_row_per_notebook(tmp_path):
     write_gradebook(REPORTS, tmp_path / "book.csv", read_roster(roster))
     rows = list(csv.DictReader((tmp_path / "book.csv").open(encoding="utf-8-sig", newline="")))
     assert [r["student"] for r in rows] == ["s001", "bob", "a_student_with_a_very_long_file_name_indeed"]
-    assert rows[0]["localization.exercise_number_1"] == "1.5" and rows[0]["total"] == "3.5"
-    assert "localization.exercise_number_2: used_reference" in rows[0]["review"]
+    assert rows[0]["localization.ex_1"] == "1.5" and rows[0]["total"] == "3.5"
+    assert "localization.ex_2: used_reference" in rows[0]["review"]
     assert rows[1]["flags"] == "solution_metadata" and rows[1]["total"] == "6.0"
-    assert rows[1]["localization.exercise_number_7"] == ""  # bob's notebook has no such exercise
+    assert rows[1]["localization.ex_7"] == ""  # bob's notebook has no such exercise
 
 
 def test_the_long_csv_has_one_row_per_exercise(tmp_path):
@@ -83,7 +83,7 @@ def test_the_summary_fits_100_columns():
     text = summary_table(REPORTS)
     assert max(len(line) for line in text.splitlines()) <= 100, text
     lines = text.splitlines()
-    assert lines[2].startswith("alice") and "REF exercise_number_2 0/2" in lines[2]
+    assert lines[2].startswith("alice") and "REF ex_2 0/2" in lines[2]
     assert "FLAG solution_metadata" in lines[3]
     assert lines[4].endswith("…")  # eight exercises not passed do not fit: cut, not wrapped
 
