@@ -14,10 +14,10 @@ from __future__ import annotations
 
 from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
 from course_pkg.checker.exercise import (PUBLIC_SEED, Case, Exercise, ExerciseResult, Outcome, evaluate,
-                                         run_checks)
+                                         run_checks, with_grading)
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
-           "get_exercise", "notebook_exercises", "all_exercises"]
+           "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading"]
 
 
 def _chapter_module(chapter: str):
@@ -59,11 +59,21 @@ def notebook_exercises(notebook_id: str) -> list[Exercise]:
     return [get_exercise(i) for i in notebooks[notebook_id]]
 
 
+def notebook_ids() -> list[str]:
+    """Every exercise notebook's id (what ``grade --notebook`` accepts)."""
+    out = []
+    for chapter in EXTRA_EXERCISE_CHAPTERS + CHAPTERS:
+        module = _chapter_module(chapter)
+        if module is not None:
+            out.extend(module.NOTEBOOKS)
+    return out
+
+
 def check(exercise_id: str, func, *, seed: int = PUBLIC_SEED) -> None:
     """Check the student's ``func`` for exercise ``exercise_id`` and print the verdict.
 
     Never raises because of the student's code: a stub that raises ``NotImplementedError`` gets
     "not attempted yet", any other exception is reported as a failed case.
     """
-    result = run_checks(get_exercise(exercise_id), func, seed=seed)
+    result = run_checks(get_exercise(exercise_id), func, seed=seed, watch=True)
     print(result.format())

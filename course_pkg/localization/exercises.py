@@ -154,6 +154,8 @@ def _particle_weight_cases(rng):
              "edge: α near ±π: the difference must be wrapped"),
         Case((one, np.array([[[1.0, 0.5]], [[9.0, 0.5]]]), R_RHO, R_ALPHA),
              "edge: one far particle underflows, must not give NaN"),
+        Case((one, np.array([[[9.0, 0.5]], [[9.5, 0.5]], [[10.0, 0.5]]]), R_RHO, R_ALPHA),
+             "numerical care: all particles far from the measurement (weigh in logarithms)"),
         Case((np.zeros((0, 2)), np.zeros((4, 0, 2)), 0.01, 0.01), "edge: no matched line: uniform weights"),
         Case((one, np.array([[[2.0, 0.5]]]), 0.0, 0.01), "bad input: range_var = 0 must raise ValueError"),
         Case((one, np.array([[[2.0, 0.5]]]), 0.01, -1.0), "bad input: angle_var < 0 must raise ValueError"),
@@ -197,3 +199,26 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"localization": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package functions that do the same step (calling them is
+# ``used_reference``), the labels of the key-idea cases, and the printed erratum (at most 25 %).
+from course_pkg.checker import with_grading  # noqa: E402
+from course_pkg.localization import resampling as _resampling  # noqa: E402
+from course_pkg.localization.features import fit_line_as_printed  # noqa: E402
+
+_RESAMPLING_KEY = ("unnormalised", "heavy weights", "random weights")
+EXERCISES = with_grading(EXERCISES, {
+    "localization.abd_clustering": dict(key_cases=("two clusters", "grazing", "jumps", "random")),
+    "localization.iepf_split": dict(key_cases=("an L", "zig-zag", "random polyline")),
+    "localization.line_fit": dict(erratum=fit_line_as_printed, key_cases=("vertical", "45°", "random")),
+    "localization.systematic_resampling": dict(
+        same_step=(_resampling.systematic_indices, _resampling.systematic_counts_fast,
+                   _resampling.systematic_resample), key_cases=_RESAMPLING_KEY),
+    "localization.residual_resampling": dict(
+        same_step=(_resampling.residual_resample, _resampling._residual_counts_in_blocks),
+        key_cases=_RESAMPLING_KEY),
+    "localization.rsr_resampling": dict(
+        same_step=(_resampling.rsr_counts_vectorised, _resampling.rsr_resample), key_cases=_RESAMPLING_KEY),
+    "localization.particle_weights": dict(key_cases=("far", "two lines", "only α", "random")),
+})
