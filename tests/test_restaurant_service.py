@@ -47,3 +47,87 @@ def test_pursuit_command_and_bad_arguments():
         run_service("teleport")
     with pytest.raises(ValueError, match="max_time"):
         run_service("pursuit", max_time=0.0)
+
+
+# --------------------------------------------------------------------------- the step-wise service
+
+from course_pkg.restaurant import simulation as sim_mod  # noqa: E402
+from course_pkg.restaurant.simulation import Event, Service  # noqa: E402
+
+
+@pytest.mark.parametrize("kind, point, reason", [
+    ("reception", "table 9", "unknown point"),
+    ("pizza", "table 1", "kind must be one of"),
+    ("meal", "20,3", "outside the floor"),
+    ("meal", (-1.0, 4.0), "outside the floor"),
+    ("meal", "7.0,1.5", "inside an obstacle"),         # on the kitchen wall
+    ("meal", "2.5,7.6", "inside an obstacle"),         # on table 1
+    ("meal", "nan,3", "finite"),
+    ("reception", "reception", "goes nowhere"),
+    ("meal", "standby", "not a place to serve"),
+])
+def test_submit_rejects_bad_orders_with_the_reason(kind, point, reason):
+    s = Service(localize=False)
+    with pytest.raises(ValueError, match=reason):
+        s.submit("o1", kind, point)
+    assert not s.goals and not s.waiting
+    s.submit("o1", "meal", "table 2")                   # the service goes on
+    with pytest.raises(ValueError, match="already taken"):
+        s.submit("o1", "meal", "table 3")
+
+
+def _run(s, limit=4000, hook=None):
+    events = []
+    for k in range(limit):
+        if hook:
+            hook(s, k)
+        events += s.step(0.1)
+        if s.quiescent:
+            break
+    return events
+
+
+def test_orders_by_name_and_coordinates_are_served_and_one_is_preempted():
+    s = Service(localize=False)
+    s.submit("o1", "reception", "table 1")
+    s.submit("o2", "meal", "9.0,6.5")                  # a goal given by coordinates, in the dining room
+    s.submit("o3", "plate", "table 3")
+    s.submit("o4", "plate", "table 2")                 # waits: three robots, four orders
+    cancelled = {}
+
+    def hook(s, k):
+        if k == 200:
+            cancelled["o3"] = s.cancel("o3")           # running: preempted
+            cancelled["o4"] = s.cancel("o4")           # waiting: recalled
+            cancelled["again"] = s.cancel("o3")
+            cancelled["unknown"] = s.cancel("zz")
+
+    events = _run(s, hook=hook)
+    assert cancelled == {"o3": True, "o4": True, "again": False, "unknown": False}
+    assert all(isinstance(e, Event) for e in events)
+    by_goal = {}
+    for e in events:
+        by_goal.setdefault(e.goal_id, []).append(e.name)
+    assert by_goal == {"o1": ["accept", "succeed"], "o2": ["accept", "succeed"], "o3": ["accept", "cancel"],
+                       "o4": ["cancel"]}
+    acc = next(e for e in events if e.name == "accept")
+    assert set(acc.feedback) == {"robot", "pose", "distance_left"} and acc.feedback["distance_left"] > 5
+    # the preempted robot drove back home, and every robot is home at the end
+    homes = np.array(s.restaurant.data["robots"]["start"])[:, :2]
+    assert np.allclose([r.pose[:2] for r in s.robots], homes, atol=0.2)
+    assert s.status == {"o1": "done", "o2": "done", "o3": "done", "o4": "done"}
+
+
+def test_a_stuck_goal_is_aborted_and_the_service_goes_on(monkeypatch):
+    s = Service(localize=False)
+    s.submit("o1", "meal", "table 1")
+    monkeypatch.setattr(sim_mod, "PATIENCE", 0.05)     # no progress tolerated: the goal aborts at once
+    events = [e for _ in range(5) for e in s.step(0.1)]
+    abort = [e for e in events if e.name == "abort"]
+    assert [e.goal_id for e in abort] == ["o1"] and "no progress" in abort[0].reason
+    robot = s.robots[s.records["o1"].robot]
+    assert robot.task is None and robot.state in ("to standby", "idle")   # released, back to its spot
+    monkeypatch.setattr(sim_mod, "PATIENCE", 60.0)
+    s.submit("o2", "reception", "table 2")
+    names = [(e.goal_id, e.name) for e in _run(s)]
+    assert names == [("o2", "accept"), ("o2", "succeed")]

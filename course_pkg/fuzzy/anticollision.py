@@ -34,6 +34,7 @@ import numpy as np
 
 from course_pkg.fuzzy.robot import I90Robot, RobotParams, kinematics_step
 from course_pkg.fuzzy.sugeno import triangle_memberships
+from course_pkg.geometry import point_segment_distance as _point_segment_distance
 from course_pkg.planar import static_space, wrap_angle
 from course_pkg.validation import as_float_array, non_negative, positive
 
@@ -245,13 +246,6 @@ def body_polygon(pose, length: float, width: float) -> np.ndarray:
     x = p[..., 0][..., None] + c * local[:, 0] - s * local[:, 1]
     y = p[..., 1][..., None] + s * local[:, 0] + c * local[:, 1]
     return np.stack([x, y], axis=-1)
-
-
-def _point_segment_distance(p, a, b):
-    """|p − closest point of segment ab| for broadcastable (…, 2) arrays."""
-    ab = b - a
-    t = np.clip(np.sum((p - a) * ab, -1) / np.maximum(np.sum(ab * ab, -1), 1e-300), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
 
 
 def _cross(u, v):

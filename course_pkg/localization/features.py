@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from course_pkg.geometry import circular_mean_pose, normalise_log_weights
 from course_pkg.localization.robot import wrap_angle
 from course_pkg.validation import as_float_array, as_float, non_negative, positive, positive_int
 
@@ -312,8 +313,7 @@ def particle_weights(rho_obs, rho_pred, R) -> np.ndarray:
     if len(pred) == 0:
         raise ValueError("rho_pred must hold at least one particle (shape (M, K) with M >= 1)")
     logw = -0.5 * np.sum((obs[None, :] - pred) ** 2, axis=1) / R
-    w = np.exp(logw - logw.max())
-    return w / w.sum()
+    return normalise_log_weights(logw)
 
 
 def map_seen_from(particles, map_polar) -> tuple[np.ndarray, np.ndarray]:
@@ -412,14 +412,4 @@ def match_log_likelihood(lines: LineFeatures, particles, map_segments, map_polar
 
 def pose_mean_simple(particles) -> np.ndarray:
     """Unweighted mean pose of ``particles`` (M, 3), heading as a circular mean."""
-    return np.array([particles[:, 0].mean(), particles[:, 1].mean(),
-                     np.arctan2(np.sin(particles[:, 2]).mean(), np.cos(particles[:, 2]).mean())])
-
-
-def normalise_log_weights(logw) -> np.ndarray:
-    """Weights ∝ exp(logw), normalised to sum 1 (stable for very negative logs)."""
-    lw = as_float_array("logw", logw, (None,))
-    if len(lw) == 0:
-        raise ValueError("logw must not be empty")
-    w = np.exp(lw - lw.max())
-    return w / w.sum()
+    return circular_mean_pose(particles)

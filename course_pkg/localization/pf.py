@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from course_pkg.geometry import circular_mean_pose, normalise_log_weights
 from course_pkg.localization.features import (FeatureParams, LineFeatures, MatchParams, extract_lines,
                                               match_log_likelihood)
 from course_pkg.localization.lidar import LaserScanner
@@ -67,9 +68,7 @@ def pose_mean(particles, weights=None) -> np.ndarray:
     """Weighted mean pose [x, y, θ] of ``particles`` (M, 3); θ as a circular mean."""
     P = as_float_array("particles", particles, (None, 3))
     w = np.full(len(P), 1.0 / len(P)) if weights is None else np.asarray(weights, dtype=float)
-    xy = w @ P[:, :2]
-    th = np.arctan2(w @ np.sin(P[:, 2]), w @ np.cos(P[:, 2]))
-    return np.array([xy[0], xy[1], th])
+    return circular_mean_pose(P, w)
 
 
 @dataclass
@@ -144,8 +143,7 @@ class ParticleFilter:
         near = self._nearby_map()
         logw = match_log_likelihood(lines, self.particles, self._segments[near], self._map_polar[near],
                                     self.match, self.use_alpha) + np.log(self.weights)
-        w = np.exp(logw - logw.max())
-        w /= w.sum()
+        w = normalise_log_weights(logw)
         n_eff = 1.0 / np.sum(w * w)
         idx = self._resampler(w, self.rng)
         self.particles = self.particles[idx]

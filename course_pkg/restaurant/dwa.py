@@ -58,6 +58,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from course_pkg.geometry import distance_to_segments  # noqa: F401  (re-exported: the chapter's pages use it)
+from course_pkg.geometry import squared_distance_to_segments as _seg_dist2
 from course_pkg.planar import wrap_angle
 from course_pkg.validation import as_float, as_float_array, non_negative, positive, positive_int
 
@@ -195,31 +197,6 @@ def _discs(name: str, value) -> np.ndarray:
     return np.empty((0, 2)) if arr.size == 0 else as_float_array(name, arr, (None, 2))
 
 
-def _seg_dist2(p: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """Squared distance (N,) of each point p (N, 2) to the nearest segment of seg (S, 2, 2), S ≥ 1;
-    no checks. Laid out (S, N) with in-place updates: ~1 ms for 6300 points and 15 segments."""
-    ax, ay = seg[:, 0, 0, None], seg[:, 0, 1, None]
-    abx, aby = seg[:, 1, 0, None] - ax, seg[:, 1, 1, None] - ay
-    len2 = abx * abx + aby * aby
-    inv = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0)
-    apx = np.ascontiguousarray(p[:, 0]) - ax          # (S, N)
-    apy = np.ascontiguousarray(p[:, 1]) - ay
-    t = apx * abx
-    tmp = apy * aby
-    t += tmp
-    t *= inv
-    np.maximum(t, 0.0, out=t)
-    np.minimum(t, 1.0, out=t)                          # t* = clip((p − a)·(b − a)/|b − a|², 0, 1)
-    np.multiply(t, abx, out=tmp)
-    apx -= tmp
-    np.multiply(t, aby, out=tmp)
-    apy -= tmp
-    apx *= apx
-    apy *= apy
-    apx += apy
-    return apx.min(axis=0)
-
-
 def _disc_dist(p: np.ndarray, centres: np.ndarray) -> np.ndarray:
     """Distance (N,) of each point p (N, 2) to the nearest of centres (R, 2), R ≥ 1; no checks."""
     dx = np.ascontiguousarray(p[:, 0]) - centres[:, 0, None]
@@ -228,20 +205,6 @@ def _disc_dist(p: np.ndarray, centres: np.ndarray) -> np.ndarray:
     dy *= dy
     dx += dy
     return np.sqrt(dx.min(axis=0))
-
-
-def distance_to_segments(points, segments) -> np.ndarray:
-    """Distance (m) of each point to the nearest segment: min_s |p − (a_s + t*(b_s − a_s))| with
-    t* = clip((p − a)·(b − a)/|b − a|², 0, 1). ``points`` (..., 2), ``segments`` (S, 2, 2), S ≥ 1;
-    returns shape (...)."""
-    p = as_float_array("points", points)
-    if p.ndim < 1 or p.shape[-1] != 2:
-        raise ValueError(f"points must have shape (..., 2), got shape {p.shape}")
-    seg = as_float_array("segments", segments, (None, 2, 2))
-    if len(seg) == 0:
-        raise ValueError("segments must hold at least one segment")
-    flat = p.reshape(-1, 2)
-    return np.sqrt(_seg_dist2(flat, seg)).reshape(p.shape[:-1])
 
 
 def _polyline_segments(path: np.ndarray) -> np.ndarray:

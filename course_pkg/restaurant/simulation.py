@@ -17,21 +17,29 @@ At t = 0 the Boss node holds two receptions, two meal deliveries and two plate r
 A task's processing time is the time from t = 0 to the moment it is finished (Table IV: the times
 grow for the tasks served second). The bodies are pymunk discs of a Turtlebot3 Burger's size
 driven at (v, ω) through the shared driven-body recipe, so walls and other robots stop them.
+
+:class:`Service` is that loop one control period at a time, for the Boss node's HTTP service:
+orders come and go while it runs (``submit``, ``cancel``), each ``step`` returns what happened to
+them (accept, succeed, abort, cancel — the events of the action protocol), and an order that cannot
+be served is refused or aborted with its reason while the others go on. :func:`run_service` is a
+loop over it with the six tasks of Table IV known at t = 0.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pymunk
 
 from course_pkg.planar import add_driven_body, wrap_angle
 from course_pkg.restaurant.allocation import Task, auction
-from course_pkg.restaurant.dwa import DWAParams, detour_path, distance_to_segments, dwa_command, lookahead_goal
+from course_pkg.geometry import distance_to_segments
+from course_pkg.restaurant.dwa import DWAParams, dwa_command, lookahead_goal, path_arclength, project_onto_path
 from course_pkg.restaurant.graph import route
 from course_pkg.restaurant.world import load_restaurant
-from course_pkg.validation import positive
+from course_pkg.validation import as_float_array, positive
 
 #: How close (m) a robot must come to the last point of its route to have arrived.
 ARRIVAL_TOLERANCE = 0.15
@@ -103,6 +111,12 @@ class _Robot:
         self.park = None                          # where it waits beside its route for a task point
         self.yield_until = -1.0                   # it gives way (parked beside its route) until then
         self.replans = 0
+        self.goal_mark = (0.0, np.inf)            # (time, distance left) of the goal's last progress
+
+    @property
+    def believed(self):
+        """The pose the robot plans from: its own estimate (with AMCL), else the true pose."""
+        return self.pose
 
     @property
     def pose(self):
@@ -173,104 +187,373 @@ def pursuit_command(pose, goal, max_speed, max_turn_rate, gain=2.0):
     return max_speed * max(np.cos(err), 0.0), float(np.clip(gain * err, -max_turn_rate, max_turn_rate))
 
 
-def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None,
-                dt: float = 0.1) -> ServiceRun:
-    """Serve ``tasks`` (default :func:`table4_tasks`) with the three robots; see the module docstring."""
+#: The kinds of order the Boss node takes, and the task each makes with its ``point``: a reception
+#: leads a guest from the reception to the point, a meal goes from the kitchen to it, plates come
+#: from it back to the kitchen. The long names are the allocation's (:data:`allocation.PRIORITY`).
+ORDER_KINDS = {"reception": ("reception", "reception", None), "meal": ("meal delivery", "kitchen", None),
+               "plate": ("plate retrieval", None, "kitchen")}
+ORDER_KINDS["meal delivery"], ORDER_KINDS["plate retrieval"] = ORDER_KINDS["meal"], ORDER_KINDS["plate"]
+#: A robot on a goal that has not come :data:`PROGRESS_STEP` m closer to its end within this many
+#: seconds of driving (holding and serving not counted) aborts it (move_base's controller patience).
+PATIENCE = 60.0
+PROGRESS_STEP = 0.05
+#: Clearance (m) beyond the robot's radius that a goal given by coordinates must have from every wall.
+GOAL_CLEARANCE = 0.05
+
+
+class Event(NamedTuple):
+    """What happened to a goal during a :meth:`Service.step`: ``name`` one of "accept" (a robot took
+    it: PENDING → ACTIVE), "succeed", "abort" (with ``reason``), "cancel" (preempted or recalled);
+    ``feedback`` {"robot": "R1", "pose": [x, y, θ] (m, rad; the robot's own estimate),
+    "distance_left": m along its route, both legs} or None for a goal no robot held."""
+
+    goal_id: str
+    name: str
+    feedback: dict | None
+    reason: str
+
+
+class Service:
+    """The section V service, one control period at a time, for a caller that feeds it orders (the
+    Boss node's HTTP service) or a fixed list (:func:`run_service`).
+
+    ``restaurant`` (default :func:`load_restaurant`); ``seed`` seeds the sensors' and odometry's
+    noise; ``localize``: each robot localises with its own AMCL and plans from that estimate (True)
+    or drives on its true pose (False); ``planner`` "dwa" or "pursuit"; ``record`` keeps every
+    period's true poses (for :class:`ServiceRun`; off for a long-running service).
+
+    ``submit(goal_id, kind, point)`` queues an order (kinds: :data:`ORDER_KINDS`; ``point`` a task
+    point's name, or "x,y" / (x, y) in m) or raises ``ValueError`` with the reason: an unknown kind
+    or point, a duplicate id, a point outside the floor, inside an obstacle or unreachable.
+    ``cancel(goal_id)`` preempts a running goal (its robot stops and returns to standby) or recalls a
+    waiting one; False if the goal is unknown or finished. ``step(dt)`` advances the world by one
+    control period and returns the :class:`Event` list of that period. Nothing a caller submits can
+    stop the service: a goal that cannot be done is rejected at ``submit`` or aborted with a reason.
+    """
+
+    def __init__(self, restaurant=None, *, seed: int = 0, localize: bool = True, planner: str = "dwa",
+                 record: bool = False):
+        if planner not in ("dwa", "pursuit"):
+            raise ValueError(f"planner must be 'dwa' or 'pursuit', got {planner!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        self.restaurant = rest = load_restaurant() if restaurant is None else restaurant
+        self.planner, self.localize, self.record = planner, bool(localize), bool(record)
+        self.rng = np.random.default_rng(seed)
+        cfg = rest.data["robots"]
+        self.radius, self.vmax, self.wmax = cfg["radius"], cfg["max_speed"], cfg["max_turn_rate"]
+        self.names = list(cfg.get("names", [f"R{k + 1}" for k in range(len(cfg["start"]))]))
+        self.service_time = rest.data["tasks"]["service_time"]
+        self.space = rest.build_space()
+        self.robots = [_Robot(self.space, p, self.radius, k) for k, p in enumerate(cfg["start"])]
+        for r in self.robots:
+            r.point = r.home = (r.pose[:2], rest.standby[1])   # each waits at its own spot by the star
+        self.points = dict(rest.task_points)
+        self.points["standby"] = rest.standby
+        self.params = DWAParams() if planner == "dwa" else None
+        self.time = 0.0
+        self.waiting: list[Task] = []
+        self.goals: dict = {}                 # goal id → Task
+        self.records: dict = {}               # goal id → TaskRecord, once a robot took it
+        self.status: dict = {}                # goal id → "pending" | "active" | "done"
+        self._pending_events: list[Event] = []
+        self._order = 0
+        self.min_separation, self.collided = np.inf, False
+        self.log_t, self.log_poses = [], []
+        self.idle_step = False                # the last step found nothing to do
+        self._lo = rest.walls.reshape(-1, 2).min(axis=0)
+        self._hi = rest.walls.reshape(-1, 2).max(axis=0)
+
+    # -- orders -----------------------------------------------------------------------------------
+    def resolve_point(self, point) -> tuple:
+        """(position (2,), circle index) of ``point``: a point's name, "x,y" or (x, y) (m). Raises
+        ``ValueError`` naming what is wrong: unknown name, outside the floor, inside (or within the
+        robot's radius + :data:`GOAL_CLEARANCE` of) an obstacle, or no straight way to a circle point."""
+        if isinstance(point, str) and point in self.points:
+            return self.points[point]
+        xy = None
+        if isinstance(point, str):
+            parts = point.replace(" ", "").split(",")
+            if len(parts) == 2:
+                try:
+                    xy = np.array([float(parts[0]), float(parts[1])])
+                except ValueError:
+                    xy = None
+            if xy is None:
+                raise ValueError(f"point: unknown point {point!r}: one of {', '.join(self.points)}, or 'x,y' in m")
+        else:
+            try:
+                xy = as_float_array("point", point, (2,))
+            except ValueError as e:
+                raise ValueError(f"point: {e}") from None
+        if not np.all(np.isfinite(xy)):
+            raise ValueError(f"point: coordinates must be finite, got {point!r}")
+        if not (np.all(xy > self._lo) and np.all(xy < self._hi)):
+            raise ValueError(f"point: ({xy[0]:g}, {xy[1]:g}) is outside the floor "
+                             f"[{self._lo[0]:g}, {self._hi[0]:g}] x [{self._lo[1]:g}, {self._hi[1]:g}] m")
+        need = self.radius + GOAL_CLEARANCE
+        if float(distance_to_segments(xy, self.restaurant.walls)) - 0.025 < need:
+            raise ValueError(f"point: ({xy[0]:g}, {xy[1]:g}) is inside an obstacle "
+                             f"(closer than {need:g} m to a wall)")
+        via = self._via(xy)
+        if via is None:
+            raise ValueError(f"point: ({xy[0]:g}, {xy[1]:g}) is unreachable (no free way to the floor's graph)")
+        return (xy, via)
+
+    def _via(self, xy):
+        """The nearest circle point the robot can drive to from ``xy`` in a straight line, or None."""
+        cps = self.restaurant.circle_points
+        for k in np.argsort(np.linalg.norm(cps - xy, axis=1)):
+            if _line_clear(xy, cps[k], self.restaurant.walls, self.radius):
+                return int(k)
+        return None
+
+    def make_task(self, goal_id: str, kind: str, point) -> Task:
+        """The :class:`Task` of an order (see :data:`ORDER_KINDS`); ``ValueError`` as :meth:`submit`."""
+        if not isinstance(goal_id, str) or not goal_id:
+            raise ValueError(f"goal_id must be a non-empty string, got {goal_id!r}")
+        if goal_id in self.goals:
+            raise ValueError(f"goal_id {goal_id!r} is already taken")
+        if kind not in ORDER_KINDS:
+            raise ValueError(f"kind must be one of reception, meal, plate, got {kind!r}")
+        long_kind, start, end = ORDER_KINDS[kind]
+        name = point if isinstance(point, str) and point in self.points else f"goal:{goal_id}"
+        if name == "standby":
+            raise ValueError("point: the standby point is not a place to serve")
+        self.resolve_point(point)
+        start = start or name
+        end = end or name
+        if start == end:
+            raise ValueError(f"point: a {long_kind} to {point!r} goes nowhere")
+        return Task(goal_id, long_kind, start, end, self._order)
+
+    def submit(self, goal_id: str, kind: str, point) -> None:
+        """Queue an order; ``ValueError(reason)`` when it cannot be served (see the class)."""
+        task = self.make_task(goal_id, kind, point)
+        name = task.start if task.start.startswith("goal:") else task.end
+        if name.startswith("goal:"):
+            self.points[name] = self.resolve_point(point)
+        self._enqueue(task)
+
+    def _enqueue(self, task: Task) -> None:
+        for p in (task.start, task.end):
+            if p not in self.points:
+                raise ValueError(f"point: unknown point {p!r}")
+        if task.name in self.goals:
+            raise ValueError(f"goal_id {task.name!r} is already taken")
+        self._order += 1
+        self.goals[task.name] = task
+        self.status[task.name] = "pending"
+        self.waiting.append(task)
+
+    def cancel(self, goal_id) -> bool:
+        """Recall a waiting goal or preempt a running one (its robot stops, then drives to standby);
+        the "cancel" event comes with the next :meth:`step`. False if unknown or already finished."""
+        st = self.status.get(goal_id)
+        if st == "pending":
+            task = self.goals[goal_id]
+            self.waiting.remove(task)
+            self.status[goal_id] = "done"
+            self._pending_events.append(Event(goal_id, "cancel", None, "recalled before a robot took it"))
+            return True
+        if st == "active":
+            r = self.robots[self.records[goal_id].robot]
+            feedback = self.feedback(goal_id)
+            self._release(r)
+            self.status[goal_id] = "done"
+            self._pending_events.append(Event(goal_id, "cancel", feedback, "preempted"))
+            return True
+        return False
+
+    def _release(self, r) -> None:
+        """The robot drops its task where it is and goes back to standby (a new auction may call it)."""
+        here = r.believed[:2]
+        r.velocity = np.zeros(2)
+        r.control.velocity, r.control.angular_velocity = (0.0, 0.0), 0.0
+        r.task, r.park, r.yield_until = None, None, -1.0
+        via = self._via(here)
+        r.point = (here, r.home[1] if via is None else via)
+        r.state, r.route = "to standby", self._route(r.point, r.home)
+        r.progress_mark = (self.time, here)
+
+    def feedback(self, goal_id) -> dict | None:
+        """{"robot", "pose", "distance_left"} of a running goal, else None."""
+        if self.status.get(goal_id) != "active":
+            return None
+        r = self.robots[self.records[goal_id].robot]
+        pose = r.believed
+        left = 0.0
+        if r.route is not None and r.state in ("to start", "to end"):
+            s = project_onto_path(r.route, pose[:2])
+            left = float(path_arclength(r.route)[-1] - s)
+        if r.state in ("to start", "at start"):
+            left += self._route(self.points[r.task.start], self.points[r.task.end], length=True)
+        return {"robot": self.names[r.index], "pose": [float(v) for v in pose], "distance_left": left}
+
+    @property
+    def quiescent(self) -> bool:
+        """No order waiting or running, every robot idle at its home spot."""
+        return not self.waiting and all(r.state == "idle" and np.allclose(r.point[0], r.home[0])
+                                        for r in self.robots)
+
+    # -- the control period -------------------------------------------------------------------------
+    def _route(self, a, b, length=False):
+        a = self.points[a] if isinstance(a, str) else a
+        b = self.points[b] if isinstance(b, str) else b
+        pts, ln = route(self.restaurant, a, b)
+        return ln if length else pts
+
+    def step(self, dt: float = 0.1) -> list[Event]:
+        """One control period of ``dt`` (s): auction, every robot's command, the physics. Returns
+        the events of the period (including cancels requested since the last step)."""
+        dt = positive("dt", dt)
+        events, self._pending_events = self._pending_events, []
+        t = self.time
+        robots = self.robots
+        free = [r.index for r in robots if r.state in ("idle", "to standby")]
+        if self.waiting and free:
+            for task, k, cost in auction(self.waiting, free, lambda k, task: self._route(robots[k].point,
+                                                                                     task.start, length=True)):
+                self.waiting.remove(task)
+                r = robots[k]
+                r.task, r.state = task, "to start"
+                r.route = self._route(r.point, task.start)
+                r.goal_mark = (t, np.inf)
+                self.records[task.name] = TaskRecord(task, k, cost, t)
+                self.status[task.name] = "active"
+                events.append(Event(task.name, "accept", self.feedback(task.name), ""))
+        for r in robots:
+            if r.state == "idle" and not self.waiting and not np.allclose(r.point[0], r.home[0]):
+                r.state, r.route = "to standby", self._route(r.point, r.home)
+        if self.record:
+            self.log_t.append(t)
+            self.log_poses.append([r.pose for r in robots])
+        pos = np.array([r.pose[:2] for r in robots])
+        d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(robots)) * 1e9
+        self.min_separation = min(self.min_separation, float(d.min()))
+        self.idle_step = self.quiescent
+        if self.idle_step:                    # nothing to do: no command, no physics
+            self.time = t + dt
+            return events
+        for r in robots:
+            events += self._control(r, t, dt)
+        self.space.step(dt)
+        if not self.collided:
+            self.collided = any(self.space.shape_query(r.shape) for r in robots)
+        self.time = t + dt
+        return events
+
+    def _control(self, r, t, dt) -> list[Event]:
+        """Robot ``r``'s command for this period (see the module docstring); its events."""
+        robots, rest, params = self.robots, self.restaurant, self.params
+        events = []
+        v = w = 0.0
+        if r.state in ("to start", "to end", "to standby"):
+            pose = r.believed
+            end = r.route[-1]
+            if np.hypot(*(pose[:2] - end)) < ARRIVAL_TOLERANCE:
+                if r.state == "to standby":
+                    r.state, r.point = "idle", r.home
+                else:
+                    r.wait_until = t + self.service_time[r.task.kind]
+                    r.state = "at start" if r.state == "to start" else "at end"
+            elif self.planner == "dwa" and (t < r.yield_until or (r.state != "to standby"
+                                                                  and _must_hold(r, end, robots))):
+                r.progress_mark = (t, pose[:2])       # holding is not being blocked
+                if r.task is not None:
+                    r.goal_mark = (t, r.goal_mark[1])
+                if r.park is None:
+                    r.park = _park_point(r.route, pose[:2], rest.walls)
+                if np.hypot(*(pose[:2] - r.park)) > 0.05:
+                    others = np.array([o.believed[:2] for o in robots if o is not r])
+                    hop = np.vstack([pose[:2], r.park])
+                    v, w = dwa_command(pose, r.velocity, hop, r.park, rest.walls, others, params, dt)
+            else:
+                r.park = None
+                goal = lookahead_goal(r.route, pose[:2], LOOKAHEAD)[0]
+                if self.planner == "dwa":
+                    others = np.array([o.believed[:2] for o in robots if o is not r])
+                    t0, p0 = r.progress_mark
+                    if t - t0 >= BLOCKED_TIME:
+                        if np.hypot(*(pose[:2] - p0)) < BLOCKED_PROGRESS:
+                            dist = np.array([np.hypot(*(o.believed[:2] - pose[:2])) if o is not r else np.inf
+                                             for o in robots])
+                            o = robots[int(np.argmin(dist))]
+                            if dist.min() < 0.8 and _rank(r) > _rank(o):
+                                # face to face: the robot with the less urgent job gives way
+                                r.yield_until, r.park = t + YIELD_TIME, _park_point(r.route, pose[:2], rest.walls)
+                                r.replans += 1
+                        r.progress_mark = (t, pose[:2])
+                    v, w = dwa_command(pose, r.velocity, r.route, goal, rest.walls, others, params, dt)
+                else:
+                    v, w = pursuit_command(pose, goal, self.vmax, self.wmax)
+                if r.task is not None:
+                    events += self._check_patience(r, t)
+        elif r.state in ("at start", "at end") and t >= r.wait_until:
+            task = r.task
+            if r.state == "at start":
+                r.point = self.points[task.start]
+                r.state, r.route = "to end", self._route(r.point, task.end)
+                r.goal_mark = (t, np.inf)
+            else:
+                r.point = self.points[task.end]
+                self.records[task.name].finished = t
+                self.status[task.name] = "done"
+                events.append(Event(task.name, "succeed", self.feedback_of(r), ""))
+                r.state, r.task = "idle", None
+        r.velocity = np.array([v, w])
+        th = r.body.angle
+        r.control.velocity = (v * np.cos(th), v * np.sin(th))
+        r.control.angular_velocity = w
+        return events
+
+    def feedback_of(self, r) -> dict:
+        pose = r.believed
+        return {"robot": self.names[r.index], "pose": [float(x) for x in pose], "distance_left": 0.0}
+
+    def _check_patience(self, r, t) -> list[Event]:
+        """Abort the robot's goal if it has not come :data:`PROGRESS_STEP` closer in :data:`PATIENCE` s."""
+        fb = self.feedback(r.task.name)
+        t0, best = r.goal_mark
+        if fb["distance_left"] < best - PROGRESS_STEP:
+            r.goal_mark = (t, fb["distance_left"])
+            return []
+        if t - t0 < PATIENCE:
+            return []
+        name = r.task.name
+        self.status[name] = "done"
+        self._release(r)
+        return [Event(name, "abort", fb, f"no progress for {PATIENCE:g} s "
+                                         f"({fb['distance_left']:.2f} m left): the robot is stuck")]
+
+
+def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None, dt: float = 0.1, *,
+                localize: bool = False, seed: int = 0) -> ServiceRun:
+    """Serve ``tasks`` (default :func:`table4_tasks`, all known at t = 0) with the three robots: a
+    loop of :meth:`Service.step` until every task is done and every robot home, or ``max_time`` (s).
+    ``localize``: the robots localise with AMCL (see :class:`Service`)."""
     if planner not in ("dwa", "pursuit"):
         raise ValueError(f"planner must be 'dwa' or 'pursuit', got {planner!r}")
     dt = positive("dt", dt)
-    rest = load_restaurant()
-    cfg = rest.data["robots"]
-    radius, vmax, wmax = cfg["radius"], cfg["max_speed"], cfg["max_turn_rate"]
-    service = rest.data["tasks"]["service_time"]
-    space = rest.build_space()
-    robots = [_Robot(space, p, radius, k) for k, p in enumerate(cfg["start"])]
-    for r in robots:
-        r.point = r.home = (r.pose[:2], rest.standby[1])     # each waits at its own spot by the star
-    waiting = list(tasks if tasks is not None else table4_tasks(rest))
-    records = {}
-    if planner == "dwa":
-        params = DWAParams()
     steps = int(round(positive("max_time", max_time) / dt))
-    ts, poses = [], []
-    min_sep, collided = np.inf, False
-
-    def bid(k, task):
-        return route(rest, robots[k].point, task.start)[1]
-
+    rest = load_restaurant()
+    sim = Service(rest, seed=seed, localize=localize, planner=planner, record=True)
+    for task in (tasks if tasks is not None else table4_tasks(rest)):
+        sim._enqueue(task)
+    events = []
     for step in range(steps + 1):
-        t = step * dt
-        free = [r.index for r in robots if r.state in ("idle", "to standby")]
-        if waiting and free:
-            for task, k, cost in auction(waiting, free, bid):
-                waiting.remove(task)
-                r = robots[k]
-                r.task, r.state = task, "to start"
-                r.route = route(rest, r.point, task.start)[0]
-                records[task.name] = TaskRecord(task, k, cost, t)
-        for r in robots:
-            if r.state == "idle" and not waiting and not np.allclose(r.point[0], r.home[0]):
-                r.state, r.route = "to standby", route(rest, r.point, r.home)[0]
-        ts.append(t)
-        poses.append([r.pose for r in robots])
-        pos = np.array([r.pose[:2] for r in robots])
-        d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(robots)) * 1e9
-        min_sep = min(min_sep, float(d.min()))
-        if not waiting and all(r.state == "idle" and np.allclose(r.point[0], r.home[0]) for r in robots):
+        sim.time = step * dt
+        events += sim.step(dt)
+        if sim.idle_step:
             break
-        for r in robots:
-            v = w = 0.0
-            if r.state in ("to start", "to end", "to standby"):
-                pose = r.pose
-                end = r.route[-1]
-                if np.hypot(*(pose[:2] - end)) < ARRIVAL_TOLERANCE:
-                    if r.state == "to standby":
-                        r.state, r.point = "idle", r.home
-                    else:
-                        r.wait_until = t + service[r.task.kind]
-                        r.state = "at start" if r.state == "to start" else "at end"
-                elif planner == "dwa" and (t < r.yield_until or (r.state != "to standby" and _must_hold(r, end, robots))):
-                    r.progress_mark = (t, pose[:2])       # holding is not being blocked
-                    if r.park is None:
-                        r.park = _park_point(r.route, pose[:2], rest.walls)
-                    if np.hypot(*(pose[:2] - r.park)) > 0.05:
-                        others = np.array([o.pose[:2] for o in robots if o is not r])
-                        hop = np.vstack([pose[:2], r.park])
-                        v, w = dwa_command(pose, r.velocity, hop, r.park, rest.walls, others, params, dt)
-                else:
-                    r.park = None
-                    goal = lookahead_goal(r.route, pose[:2], LOOKAHEAD)[0]
-                    if planner == "dwa":
-                        others = np.array([o.pose[:2] for o in robots if o is not r])
-                        t0, p0 = r.progress_mark
-                        if t - t0 >= BLOCKED_TIME:
-                            if np.hypot(*(pose[:2] - p0)) < BLOCKED_PROGRESS:
-                                dist = np.array([np.hypot(*(o.pose[:2] - pose[:2])) if o is not r else np.inf
-                                                 for o in robots])
-                                o = robots[int(np.argmin(dist))]
-                                if dist.min() < 0.8 and _rank(r) > _rank(o):
-                                    # face to face: the robot with the less urgent job gives way
-                                    r.yield_until, r.park = t + YIELD_TIME, _park_point(r.route, pose[:2], rest.walls)
-                                    r.replans += 1
-                            r.progress_mark = (t, pose[:2])
-                        v, w = dwa_command(pose, r.velocity, r.route, goal, rest.walls, others, params, dt)
-                    else:
-                        v, w = pursuit_command(pose, goal, vmax, wmax)
-            elif r.state in ("at start", "at end") and t >= r.wait_until:
-                task = r.task
-                if r.state == "at start":
-                    r.point = rest.task_points[task.start]
-                    r.state, r.route = "to end", route(rest, r.point, task.end)[0]
-                else:
-                    r.point = rest.task_points[task.end]
-                    records[task.name].finished = t
-                    r.state, r.task = "idle", None
-            r.velocity = np.array([v, w])
-            th = r.body.angle
-            r.control.velocity = (v * np.cos(th), v * np.sin(th))
-            r.control.angular_velocity = w
-        space.step(dt)
-        if not collided:
-            collided = any(space.shape_query(r.shape) for r in robots)
-    return ServiceRun(np.array(ts), np.array(poses), [records[k] for k in records], min_sep, collided, planner,
-                      {"unserved": [t.name for t in waiting], "replans": [r.replans for r in robots]})
+    records = [sim.records[k] for k in sim.records]
+    return ServiceRun(np.array(sim.log_t), np.array(sim.log_poses), records, sim.min_separation, sim.collided,
+                      planner, {"unserved": [t.name for t in sim.waiting], "replans": [r.replans for r in sim.robots],
+                                "events": events, "service": sim})
+
+
+def _line_clear(a, b, walls, radius) -> bool:
+    """Does a disc of ``radius`` (m) sweep from ``a`` to ``b`` (2,) without touching a wall?"""
+    n = max(2, int(np.ceil(np.hypot(*(b - a)) / 0.05)) + 1)
+    pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    return bool(distance_to_segments(pts, walls).min() - 0.025 > radius)
