@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from course_pkg.restaurant.kld import (LOOP, GlobalLocalizationRun, KLDParams, KLDSamplingMCL, LikelihoodField,
-                                       bin_keys, kld_resample, kld_sample_size, lds_scan,
-                                       run_global_localization, sample_motion_model_odometry)
+from course_pkg.restaurant.global_localization import LOOP, GlobalLocalizationRun, lds_scan, run_global_localization
+from course_pkg.restaurant.kld import (KLDParams, KLDSamplingMCL, LikelihoodField, bin_keys, kld_resample,
+                                       kld_sample_size, sample_motion_model_odometry)
 from course_pkg.restaurant.world import load_restaurant
 
 BINS = (0.25, 0.25, math.radians(10.0))

@@ -29,35 +29,67 @@ def _weights(weights) -> np.ndarray:
     return w
 
 
+def _csr(weights):
+    """(V, indptr, indices, data) of a ``scipy.sparse`` matrix, validated; None for anything else."""
+    try:
+        from scipy.sparse import issparse
+    except ImportError:  # pragma: no cover - scipy is a dependency
+        return None
+    if not issparse(weights):
+        return None
+    if weights.ndim != 2 or weights.shape[0] != weights.shape[1] or weights.shape[0] == 0:
+        raise ValueError(f"weights must be a square (V, V) matrix, got shape {weights.shape}")
+    m = weights.tocsr()
+    data = np.asarray(m.data, dtype=float)
+    if np.any(data < 0) or not np.all(np.isfinite(data)):
+        raise ValueError("weights must be finite and non-negative (0 = no edge)")
+    return m.shape[0], m.indptr, m.indices, data
+
+
 def dijkstra(weights, source: int) -> tuple[np.ndarray, np.ndarray]:
     """Table II: shortest distances from ``source`` over the graph ``weights`` (V, V), where
-    ``weights[u, v] > 0`` is the length of edge u → v and 0 means no edge.
+    ``weights[u, v] > 0`` is the length of edge u → v and 0 means no edge. ``weights`` is a dense
+    array, as Table II reads it, or a ``scipy.sparse`` matrix (the map grid's 57 200 cells: a dense
+    matrix would be 26 GB); the loop is the same.
 
     Returns ``dist`` (V,) (∞ where unreachable) and ``previous`` (V,) int, −1 for the source and
     unreachable vertices.
     """
-    w = _weights(weights)
-    n = len(w)
+    sparse = _csr(weights)
+    if sparse is None:
+        w = _weights(weights)
+        n = len(w)
+        rows = [np.flatnonzero(row) for row in w]
+        neighbours = [(r, w[u, r]) for u, r in enumerate(rows)]
+    else:
+        n, indptr, indices, data = sparse
     if isinstance(source, bool) or not isinstance(source, (int, np.integer)) or not 0 <= source < n:
         raise ValueError(f"source must be a vertex index in 0..{n - 1}, got {source!r}")
     dist = np.full(n, np.inf)
     previous = np.full(n, -1, dtype=int)
     dist[source] = 0.0
     done = np.zeros(n, dtype=bool)
-    neighbours = [np.flatnonzero(row) for row in w]
+    dist_l, prev_l = dist.tolist(), previous.tolist()       # Python lists: ~5x faster to index in the loop
     queue = [(0.0, int(source))]
     while queue:
         d, u = heapq.heappop(queue)
         if done[u]:
             continue                                  # a stale entry: u was reached more cheaply
         done[u] = True
-        for v in neighbours[u]:
-            alt = d + w[u, v]
-            if alt < dist[v]:
-                dist[v] = alt
-                previous[v] = u
-                heapq.heappush(queue, (alt, int(v)))
-    return dist, previous
+        if sparse is None:
+            vs, ws = neighbours[u]
+        else:
+            a, b = indptr[u], indptr[u + 1]
+            vs, ws = indices[a:b], data[a:b]
+        for v, wuv in zip(vs.tolist(), ws.tolist()):
+            if wuv == 0:
+                continue                              # an explicit zero is no edge
+            alt = d + wuv
+            if alt < dist_l[v]:
+                dist_l[v] = alt
+                prev_l[v] = u
+                heapq.heappush(queue, (alt, v))
+    return np.array(dist_l, dtype=float), np.array(prev_l, dtype=int)
 
 
 def shortest_path(previous, target: int) -> list[int]:

@@ -32,7 +32,11 @@ Models (ROS ``amcl``'s, which the paper's robots run, with the additions said be
   vectorised gather, ≈ 5 ms at M = 5000 (≈ 65 ms with the free-ray check below, which samples
   16 points per ray; once converged, M ≈ 400 and an update costs a few ms). The simulated robot's
   own scan *is* ray-cast
-  (:func:`lds_scan`, :func:`course_pkg.planar.cast_rays` on ``load_restaurant().build_space()``).
+  (:func:`~course_pkg.restaurant.global_localization.lds_scan`, :func:`course_pkg.planar.cast_rays`
+  on ``load_restaurant().build_space()``).
+
+The experiment that drives a robot and localises it from nothing is
+:mod:`course_pkg.restaurant.global_localization`; this module is the filter alone.
 
 Additions that make global localization on this floor succeed run after run (numbers: failed runs
 of ``run_global_localization`` over seeds 0–99 with the defaults but for the one change):
@@ -55,14 +59,14 @@ Units: m, rad, s. Poses are rows [x, y, θ] with θ in (−π, π].
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from numbers import Integral
 
 import numpy as np
 from scipy.stats import norm, qmc
 
-from course_pkg.planar import cast_rays, wrap_angle
+from course_pkg.geometry import circular_mean_pose, normalise_log_weights, squared_distance_to_segments
+from course_pkg.planar import wrap_angle
 from course_pkg.restaurant.world import Restaurant, load_restaurant
 from course_pkg.validation import (as_float, as_float_array, in_open_interval, non_negative, positive,
                                    positive_int)
@@ -256,16 +260,6 @@ def _motion(p, o0, o1, a, rng):
 
 # --------------------------------------------------------------------------- measurement model
 
-def _segment_distance(points, segments):
-    """Distance (m) from each of ``points`` (P, 2) to the nearest of ``segments`` (S, 2, 2): (P,)."""
-    a, b = segments[:, 0], segments[:, 1]
-    ab = b - a
-    ap = points[:, None, :] - a[None]
-    t = np.clip(np.einsum("psk,sk->ps", ap, ab) / np.einsum("sk,sk->s", ab, ab), 0.0, 1.0)
-    d = ap - t[..., None] * ab[None]
-    return np.sqrt(np.min(np.einsum("psk,psk->ps", d, d), axis=1))
-
-
 class LikelihoodField:
     """Distance to the nearest wall surface on a grid (Thrun et al. §6.4; amcl's likelihood field).
 
@@ -290,10 +284,28 @@ class LikelihoodField:
         self.shape = tuple(int(n) for n in np.ceil((top - self.origin) / self.resolution).astype(int))
         ix, iy = np.meshgrid(np.arange(self.shape[0]), np.arange(self.shape[1]), indexing="ij")
         centres = self.origin + (np.column_stack([ix.ravel(), iy.ravel()]) + 0.5) * self.resolution
-        d = np.maximum(_segment_distance(centres, w) - r, 0.0)
+        d = np.maximum(np.sqrt(squared_distance_to_segments(centres, w)) - r, 0.0)
         self.grid = np.minimum(d, self.max_distance).reshape(self.shape)  # (nx, ny), m
         # a border of max_distance cells: clipping an index into it is the off-grid case, no mask
         self.flat = np.pad(self.grid, 1, constant_values=self.max_distance).ravel()
+
+    @classmethod
+    def from_map(cls, occupancy_map, max_distance: float = 2.0) -> "LikelihoodField":
+        """The field of a map_server map (:class:`~course_pkg.restaurant.map_server.OccupancyMap`):
+        the distance of every cell to the nearest occupied cell by ``scipy.ndimage.
+        distance_transform_edt`` (:func:`~course_pkg.restaurant.map_server.obstacle_distance`),
+        capped at ``max_distance`` (m) — what ROS's amcl precomputes from the map it is given."""
+        from course_pkg.restaurant.map_server import obstacle_distance
+
+        self = cls.__new__(cls)
+        self.resolution = float(occupancy_map.resolution)
+        self.max_distance = positive("max_distance", max_distance)
+        self.origin = np.array(occupancy_map.origin[:2], dtype=float)
+        d = obstacle_distance(occupancy_map).T               # (nx, ny): this class indexes [x, y]
+        self.shape = d.shape
+        self.grid = np.minimum(d, self.max_distance)
+        self.flat = np.pad(self.grid, 1, constant_values=self.max_distance).ravel()
+        return self
 
     def distance(self, points) -> np.ndarray:
         """Distance (m) from ``points`` (..., 2) to the nearest wall surface (grid cell lookup): (...)."""
@@ -416,11 +428,13 @@ class KLDSamplingMCL:
     """KLD-sampling Monte Carlo localization (Table I) of one robot on the restaurant floor.
 
     ``particles`` (M, 3) and normalised ``weights`` (M,) are the belief S_t; M varies per update.
-    ``restaurant`` defaults to :func:`~course_pkg.restaurant.world.load_restaurant`.
+    ``restaurant`` defaults to :func:`~course_pkg.restaurant.world.load_restaurant`; the likelihood
+    field is computed from ``occupancy_map`` (default: the committed map_server map
+    ``models/restaurant_map.yaml``, or the restaurant's walls rasterized at ``params.resolution``).
     """
 
     def __init__(self, params: KLDParams | None = None, *, rng: np.random.Generator,
-                 restaurant: Restaurant | None = None):
+                 restaurant: Restaurant | None = None, occupancy_map=None):
         self.params = KLDParams() if params is None else params
         if not isinstance(self.params, KLDParams):
             raise ValueError(f"params must be a KLDParams, got {type(self.params).__name__}")
@@ -429,7 +443,13 @@ class KLDSamplingMCL:
         self.rng = rng
         self.restaurant = load_restaurant() if restaurant is None else restaurant
         p = self.params
-        self.field = LikelihoodField(self.restaurant.walls, resolution=p.resolution)
+        if occupancy_map is None:
+            from course_pkg.restaurant.map_server import RESOLUTION, rasterize, restaurant_map
+
+            default = restaurant is None and p.resolution == RESOLUTION
+            occupancy_map = restaurant_map() if default else rasterize(self.restaurant, p.resolution)
+        self.map = occupancy_map
+        self.field = LikelihoodField.from_map(occupancy_map)
         self._near_wall = self.field.flat < 0.5 * p.free_spacing  # cells where a ray counts as blocked
         self._alpha = np.asarray(p.alpha, dtype=float)
         self._bins = np.asarray(p.bin_size, dtype=float)
@@ -486,10 +506,7 @@ class KLDSamplingMCL:
 
     def estimate(self) -> np.ndarray:
         """The weighted mean pose [x, y, θ] (m, m, rad) of the belief, θ a circular mean. Shape (3,)."""
-        w = self.weights
-        xy = w @ self.particles[:, :2]
-        th = math.atan2(w @ np.sin(self.particles[:, 2]), w @ np.cos(self.particles[:, 2]))
-        return np.array([xy[0], xy[1], th])
+        return circular_mean_pose(self.particles, self.weights)
 
     # -- models ---------------------------------------------------------------------------------
     def log_likelihood(self, poses, ranges, angles) -> np.ndarray:
@@ -565,138 +582,5 @@ class KLDSamplingMCL:
         logw = np.where(self.on_floor(res.particles[:, :2]), logw, -np.inf)
         if not np.isfinite(logw.max()):  # every particle off the floor: keep the prediction's weights
             logw = np.zeros(len(logw))
-        w = np.exp(logw - logw.max())
-        self.particles, self.weights = res.particles, w / w.sum()
+        self.particles, self.weights = res.particles, normalise_log_weights(logw)
         return KLDUpdate(res.m, res.k, res.m_x, len(rb), len(am))
-
-
-# --------------------------------------------------------------------------- the simulated robot
-
-def lds_scan(space, pose, rng: np.random.Generator, beams: int = 360, max_range: float = 3.5,
-             min_range: float = 0.12) -> tuple[np.ndarray, np.ndarray]:
-    """A Turtlebot3 LDS-01-like scan from ``pose`` (3,): ``beams`` ray casts over 360° against
-    ``space`` (:func:`course_pkg.planar.cast_rays`), Gaussian range noise σ = 0.015 m + 1 % of the
-    range (its data sheet: ±15 mm to 0.5 m, ±5 % to 3.5 m), clipped to [``min_range``, ``max_range``];
-    a ray that hits nothing reads ``max_range``. Returns (ranges (beams,) m, angles (beams,) rad in the
-    robot frame)."""
-    x, y, th = as_float_array("pose", pose, (3,))
-    n = positive_int("beams", beams)
-    r_max = positive("max_range", max_range)
-    r_min = positive("min_range", min_range)
-    ang = np.arange(n) * (2 * np.pi / n)
-    r = cast_rays(space, (x, y), th + ang, r_max)
-    hit = r < r_max
-    noisy = r + rng.standard_normal(n) * (0.015 + 0.01 * r)
-    return np.where(hit, np.clip(noisy, r_min, r_max - 1e-9), r_max), ang
-
-
-#: The loop the robot drives (m): lower corridor → doorway (8, 5) → dining room → doorway (4, 5) → back,
-#: through the circle points of Fig. 8. Seen with a 3.5 m laser, the corridor (kitchen wall) and the
-#: dining room (tables) break the floor's near-symmetries.
-LOOP = np.array([[4.0, 2.5], [6.0, 3.8], [8.0, 3.8], [8.0, 6.2], [6.0, 6.2], [4.0, 6.2], [4.0, 3.8],
-                 [4.0, 2.5]])
-
-
-@dataclass(frozen=True)
-class GlobalLocalizationRun:
-    """One simulated global localization, T updates; row 0 is the initial uniform belief.
-
-    ``time`` (T+1,) s; ``truth``, ``estimate`` (T+1, 3) poses; ``n_particles`` M (T+1,);
-    ``n_bins`` k (T+1,); ``m_x`` (T+1,) the bound when sampling stopped (row 0: NaN);
-    ``error`` (T+1,) m, |estimated − true position|; ``heading_error`` (T+1,) rad, |wrapped|;
-    ``wall_time`` s of the whole run; ``params``; ``seed``."""
-
-    time: np.ndarray
-    truth: np.ndarray
-    estimate: np.ndarray
-    n_particles: np.ndarray
-    n_bins: np.ndarray
-    m_x: np.ndarray
-    error: np.ndarray
-    heading_error: np.ndarray
-    wall_time: float
-    params: KLDParams
-    seed: int
-
-
-def _drive(pose, goal, step, max_turn):
-    """Odometry increment (rot1, trans) toward ``goal``: turn (at most ``max_turn``), then go ``step``."""
-    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
-    err = float(wrap_angle(math.atan2(dy, dx) - pose[2]))
-    rot = float(np.clip(err, -max_turn, max_turn))
-    trans = min(step, math.hypot(dx, dy)) * max(math.cos(err - rot), 0.0)
-    return rot, trans
-
-
-def run_global_localization(seed: int = 0, steps: int = 90, params: KLDParams | None = None,
-                            dt: float = 1.0, speed: float = 0.2, turn_rate: float = 0.35,
-                            true_alpha=(0.02, 0.02, 0.02, 0.02), path=None) -> GlobalLocalizationRun:
-    """Global localization of a simulated Turtlebot3 driving ``path`` (P, 2) m (default :data:`LOOP`,
-    repeated) for ``steps`` updates of ``dt`` (s) at ``speed`` (m/s).
-
-    Each step the robot turns toward its next waypoint (at most ``turn_rate · dt`` rad) and drives
-    ``speed · dt``; its wheel odometry reports that commanded increment, while its true pose moves by
-    :func:`sample_motion_model_odometry` with ``true_alpha`` (the same model, the robot's own slip).
-    It steers on its true pose: the experiment is about the estimator, not about closing a loop on it.
-    Then it scans (:func:`lds_scan`, 360 beams, 3.5 m) and the filter (:class:`KLDSamplingMCL` with
-    ``params``, started with :meth:`~KLDSamplingMCL.initialize_global`) updates. ``seed`` seeds
-    everything (``numpy.random.default_rng(seed)``).
-
-    Measured with the defaults (90 steps, one loop and a bit, ≈ 0.5 s): M = 5000 for the first two
-    updates, ≈ 400 (k ≈ 20 bins) from the third or fourth on, the error below 0.2 m within 2–6
-    updates and 0.01–0.05 m at the end, for seeds 0–4. Over seeds 0–199, 198 runs end within
-    0.2 m; seeds 124 and 142 converge on a wrong place and stay there (Table I has no recovery
-    from a wrong convergence). With independent instead of low-discrepancy initial particles, 3 of
-    seeds 0–99 fail instead of none.
-    """
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, Integral) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    steps = positive_int("steps", steps)
-    dt = positive("dt", dt)
-    speed = positive("speed", speed)
-    max_turn = positive("turn_rate", turn_rate) * dt
-    ta = as_float_array("true_alpha", true_alpha, (4,))
-    if np.any(ta < 0):
-        raise ValueError(f"true_alpha must be non-negative, got {ta}")
-    path = LOOP if path is None else as_float_array("path", path, (None, 2))
-    if len(path) < 2:
-        raise ValueError(f"path must have at least 2 waypoints, got {len(path)}")
-
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    world = load_restaurant()
-    space = world.build_space()
-    mcl = KLDSamplingMCL(params, rng=rng, restaurant=world)
-    p = mcl.params
-    d0 = path[1] - path[0]
-    truth = np.array([path[0, 0], path[0, 1], math.atan2(d0[1], d0[0])])
-    odom = truth.copy()  # odometry frame = world frame at the start (the filter does not know it)
-    goal = 1
-
-    T = steps + 1
-    rec = {name: np.empty(T) for name in ("M", "k", "mx", "err", "herr")}
-    tru, est = np.empty((T, 3)), np.empty((T, 3))
-
-    def record(i, m, k, mx):
-        e = mcl.estimate()
-        tru[i], est[i] = truth, e
-        rec["M"][i], rec["k"][i], rec["mx"][i] = m, k, mx
-        rec["err"][i] = math.hypot(e[0] - truth[0], e[1] - truth[1])
-        rec["herr"][i] = abs(float(wrap_angle(e[2] - truth[2])))
-
-    record(0, len(mcl.particles), mcl.occupied_bins(), np.nan)
-    for i in range(1, T):
-        if math.hypot(*(path[goal] - truth[:2])) < 0.1:  # waypoint reached: next one, looping
-            goal = goal + 1 if goal + 1 < len(path) else 1
-        rot, trans = _drive(truth, path[goal], speed * dt, max_turn)
-        odom_new = np.array([odom[0] + trans * math.cos(odom[2] + rot),
-                             odom[1] + trans * math.sin(odom[2] + rot), float(wrap_angle(odom[2] + rot))])
-        truth = _motion(truth[None], odom, odom_new, ta, rng)[0]
-        ranges, angles = lds_scan(space, truth, rng, max_range=p.max_range)
-        info = mcl.update(odom, odom_new, ranges, angles)
-        odom = odom_new
-        record(i, info.m, info.k, info.m_x)
-    return GlobalLocalizationRun(time=np.arange(T) * dt, truth=tru, estimate=est,
-                                 n_particles=rec["M"].astype(int), n_bins=rec["k"].astype(int), m_x=rec["mx"],
-                                 error=rec["err"], heading_error=rec["herr"],
-                                 wall_time=time.perf_counter() - t0, params=p, seed=int(seed))

@@ -102,7 +102,7 @@ def reproduce(quick: bool = False) -> list[ReproRow]:
 
 def amcl_rows(seed: int = 0) -> list[ReproRow]:
     """The three ``amcl.*`` rows (module docstring)."""
-    from course_pkg.restaurant.kld import run_global_localization
+    from course_pkg.restaurant.global_localization import run_global_localization
 
     g = run_global_localization(seed)
     m_max = g.params.max_particles
