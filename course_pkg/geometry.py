@@ -90,3 +90,21 @@ def normalise_log_weights(logw) -> np.ndarray:
     w = np.exp(lw - top)
     return w / w.sum()
 
+
+
+def compose_pose(a, b) -> np.ndarray:
+    """a ⊕ b: the pose ``b`` (…, 3) [x, y, θ], given in the frame of pose ``a`` (…, 3), in a's parent
+    frame: [x_a + x_b cos θ_a − y_b sin θ_a, y_a + x_b sin θ_a + y_b cos θ_a, θ_a + θ_b] (θ wrapped
+    to (−π, π]). Broadcasts; no checks."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    th = a[..., 2] + b[..., 2]
+    return np.stack([a[..., 0] + c * b[..., 0] - s * b[..., 1], a[..., 1] + s * b[..., 0] + c * b[..., 1],
+                     np.pi - np.mod(np.pi - th, 2 * np.pi)], axis=-1)
+
+
+def invert_pose(a) -> np.ndarray:
+    """⊖a, the pose with a ⊕ (⊖a) = 0: [−x cos θ − y sin θ, x sin θ − y cos θ, −θ]. (…, 3); no checks."""
+    a = np.asarray(a, dtype=float)
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    return np.stack([-c * a[..., 0] - s * a[..., 1], s * a[..., 0] - c * a[..., 1], -a[..., 2]], axis=-1)

@@ -37,14 +37,14 @@ def static_space(segments, friction: float = 0.5, radius: float = 0.0) -> pymunk
     return space
 
 
-def cast_rays(space: pymunk.Space, origin, angles, max_range: float) -> np.ndarray:
+def cast_rays(space: pymunk.Space, origin, angles, max_range: float, group: int = ROBOT_GROUP) -> np.ndarray:
     """Distance (m, shape (K,)) to the first shape along each ray from ``origin`` (2,) in the world
-    directions ``angles`` (K,) (rad), ignoring the robot's own collision group; ``max_range``
-    where a ray hits nothing within it."""
+    directions ``angles`` (K,) (rad), ignoring the robot's own collision ``group`` (shapes of other
+    groups, e.g. other robots, are seen); ``max_range`` where a ray hits nothing within it."""
     x, y = as_float_array("origin", origin, (2,))
     a = as_float_array("angles", angles, (None,))
     r = positive("max_range", max_range)
-    filt = pymunk.ShapeFilter(group=ROBOT_GROUP)
+    filt = pymunk.ShapeFilter(group=int(group))
     ends = np.column_stack([x + r * np.cos(a), y + r * np.sin(a)])
     out = np.full(len(a), r)
     query = space.segment_query_first

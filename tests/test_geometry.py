@@ -58,3 +58,22 @@ def test_normalise_log_weights():
     for bad in ([], [np.nan, 0.0], [-np.inf, -np.inf], [np.inf, 0.0]):
         with pytest.raises(ValueError, match="logw"):
             normalise_log_weights(bad)
+
+
+def test_compose_and_invert_pose():
+    from course_pkg.geometry import compose_pose, invert_pose
+
+    a = np.array([1.0, 2.0, np.pi / 2])
+    b = np.array([1.0, 0.0, np.pi])
+    # one metre ahead of a robot at (1, 2) facing +y is (1, 3); turning π more faces −y
+    assert np.allclose(compose_pose(a, b), [1.0, 3.0, -np.pi / 2])
+    rng = np.random.default_rng(0)
+    p = rng.uniform(-3, 3, (50, 3))
+    q = rng.uniform(-3, 3, (50, 3))
+    assert np.allclose(compose_pose(p, invert_pose(p)), 0.0, atol=1e-12)
+    # against homogeneous 3x3 matrices
+    def mat(x):
+        c, s = np.cos(x[2]), np.sin(x[2])
+        return np.array([[c, -s, x[0]], [s, c, x[1]], [0, 0, 1]])
+    for x, y, z in zip(p[:5], q[:5], compose_pose(p[:5], q[:5])):
+        assert np.allclose(mat(x) @ mat(y), mat(z))

@@ -14,7 +14,7 @@ P = D.DWAParams.from_model()
 W = load_restaurant()
 CORRIDOR = np.array([[[-1.0, -0.6], [10.0, -0.6]], [[-1.0, 0.6], [10.0, 0.6]]])
 STRAIGHT = np.array([[0.0, 0.0], [9.0, 0.0]])
-BLOCKER = np.array([[6.0, 2.6]])          # a robot standing on the first leg of the route to table 2
+BLOCKER = np.array([[4.2, 1.82]])         # a robot standing on the first leg of the route to table 2
 
 
 def route(start: str, goal: str) -> np.ndarray:
@@ -68,7 +68,7 @@ def runs_b():
 
 def test_route_is_the_shortest_circle_route():
     # standby (via circle 2) → 3 → 6 → 7 → table 2: through the east doorway of the dining wall
-    assert np.allclose(PATH_T2, [[6, 1], [6, 3.8], [8, 3.8], [8, 6.2], [6, 6.2], [6, 7]])
+    assert np.allclose(PATH_T2, [[4.2, 0.7], [4.2, 2.66], [5.6, 2.66], [5.6, 4.34], [4.2, 4.34], [4.2, 4.9]])
 
 
 @pytest.mark.parametrize("vel, params, dt, expected", [
@@ -175,7 +175,7 @@ def test_returned_commands_never_collide():
     filt = pymunk.ShapeFilter()
     checked = 0
     while checked < 60:
-        xy = rng.uniform([0.3, 0.3], [11.7, 9.7])
+        xy = rng.uniform([0.3, 0.3], [8.1, 6.7])
         others = rng.uniform(xy - 0.8, xy + 0.8, size=(rng.integers(0, 4), 2))
         if D.clearance(xy, W.walls, others) < P.safety_margin + 0.02:
             continue
@@ -197,7 +197,7 @@ def test_returned_commands_never_collide():
 def test_one_command_is_fast():
     walls = np.vstack([W.walls, [[[x, 1.0], [x, 2.0]] for x in (1.0, 2.0, 3.0, 4.0)]])    # 15 segments
     assert len(walls) == 15 and P.vx_samples * P.vth_samples >= 400 and P.n_steps == 15
-    args = ([6.0, 1.5, 1.5], [0.2, 0.1], PATH_T2, [6.0, 2.3], walls, [[6.0, 2.6], [7.0, 3.0]], P, 0.1)
+    args = ([4.2, 1.05, 1.5], [0.2, 0.1], PATH_T2, [4.2, 1.61], walls, [[4.2, 1.82], [4.9, 2.1]], P, 0.1)
     D.dwa_command(*args)
     times = []
     for _ in range(30):
@@ -275,10 +275,10 @@ def test_detour_goes_around_on_the_free_side():
 
 
 def test_lookahead_goal_advances_along_the_path():
-    g, s = D.lookahead_goal(PATH_T2, [6.1, 3.0], 0.8)
-    assert s == pytest.approx(2.0) and g == pytest.approx([6.0, 3.8])
-    g, s = D.lookahead_goal(PATH_T2, [6.1, 3.0], 0.8, s_min=3.0)          # progress never runs back
-    assert s == pytest.approx(3.0) and g == pytest.approx([7.0, 3.8])
+    g, s = D.lookahead_goal(PATH_T2, [4.27, 2.1], 0.56)
+    assert s == pytest.approx(1.4) and g == pytest.approx([4.2, 2.66])
+    g, s = D.lookahead_goal(PATH_T2, [4.27, 2.1], 0.56, s_min=2.1)         # progress never runs back
+    assert s == pytest.approx(2.1) and g == pytest.approx([4.9, 2.66])
     g, _ = D.lookahead_goal(PATH_T2, PATH_T2[-1], 0.8)
     assert g == pytest.approx(PATH_T2[-1])
 

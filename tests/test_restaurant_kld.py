@@ -201,7 +201,7 @@ def test_likelihood_field_distances():
     walls = load_restaurant().walls
     f = LikelihoodField(walls, resolution=0.05, wall_radius=0.025)
     rng = np.random.default_rng(0)
-    pts = rng.uniform([0, 0], [12, 10], (500, 2))
+    pts = rng.uniform([0, 0], [8.4, 7.0], (500, 2))
     a, b = walls[:, 0], walls[:, 1]
     t = np.clip(np.einsum("psk,sk->ps", pts[:, None] - a, b - a) / np.sum((b - a) ** 2, axis=1), 0, 1)
     exact = np.min(np.linalg.norm(pts[:, None] - (a + t[..., None] * (b - a)), axis=-1), axis=1) - 0.025
@@ -217,14 +217,14 @@ def test_likelihood_field_distances():
 def test_lds_scan_sees_the_walls():
     space = load_restaurant().build_space()
     rng = np.random.default_rng(0)
-    r, a = lds_scan(space, [6.0, 2.5, 0.0], rng)
+    r, a = lds_scan(space, [4.2, 1.75, 0.0], rng)
     assert r.shape == a.shape == (360,)
-    assert r[0] == pytest.approx(1.0 - 0.025, abs=0.1)  # east: the kitchen wall at x = 7
-    assert r[90] == pytest.approx(2.5 - 0.025, abs=0.15)  # north: the dining wall at y = 5
-    assert r[270] == pytest.approx(2.5 - 0.025, abs=0.15)  # south wall
-    assert r[180] == 3.5  # west: nothing within 3.5 m (the west wall is 6 m away)
-    r2, _ = lds_scan(space, [6.0, 2.5, np.pi / 2], rng)
-    assert r2[270] == pytest.approx(1.0 - 0.025, abs=0.1)  # turned left: the kitchen wall is now at −90°
+    assert r[0] == pytest.approx(0.7 - 0.025, abs=0.1)  # east: the kitchen wall at x = 4.9
+    assert r[90] == pytest.approx(1.75 - 0.025, abs=0.15)  # north: the dining wall at y = 3.5
+    assert r[270] == pytest.approx(1.75 - 0.025, abs=0.15)  # south wall
+    assert r[180] == 3.5  # west: nothing within 3.5 m (the west wall is 4.2 m away)
+    r2, _ = lds_scan(space, [4.2, 1.75, np.pi / 2], rng)
+    assert r2[270] == pytest.approx(0.7 - 0.025, abs=0.1)  # turned left: the kitchen wall is now at −90°
     with pytest.raises(ValueError, match="pose"):
         lds_scan(space, [6.0, 2.5], rng)
     with pytest.raises(ValueError, match="beams"):
@@ -235,8 +235,8 @@ def test_measurement_model_prefers_the_true_pose_and_uses_misses():
     world = load_restaurant()
     space = world.build_space()
     rng = np.random.default_rng(0)
-    truth = np.array([6.0, 6.2, np.pi])  # dining room, table 2 ahead-right, facing west
-    lookalike = truth + [3.5, 0.0, 0.0]  # the same view of table 3, but the east wall in range
+    truth = np.array([4.2, 4.34, np.pi])  # dining room, table 2 ahead-right, facing west
+    lookalike = truth + [2.45, 0.0, 0.0]  # the same view of table 3, one table spacing east
     r, a = lds_scan(space, truth, rng)
     with_misses = KLDSamplingMCL(KLDParams(max_particles=100), rng=rng, restaurant=world)
     hits_only = KLDSamplingMCL(KLDParams(max_particles=100, max_free_beams=0), rng=rng, restaurant=world)
@@ -287,9 +287,9 @@ def test_global_start_is_uniform_over_the_free_floor():
     p = mcl.particles
     assert p.shape == (5000, 3) and np.allclose(mcl.weights, 1 / 5000)
     assert np.all(mcl.on_floor(p[:, :2]))
-    assert np.all((p[:, :2] > 0) & (p[:, :2] < [12, 10]))
+    assert np.all((p[:, :2] > 0) & (p[:, :2] < [8.4, 7.0]))
     # uniform: each half of the floor (dining room, the rest) gets its share, headings are flat
-    assert np.mean(p[:, 1] > 5.0) == pytest.approx(0.5, abs=0.03)
+    assert np.mean(p[:, 1] > 3.5) == pytest.approx(0.5, abs=0.03)
     assert np.histogram(p[:, 2], bins=4, range=(-np.pi, np.pi))[0].min() > 1100
     assert mcl.occupied_bins() > 4000  # nearly every particle in its own bin
 
@@ -300,10 +300,10 @@ def test_pose_tracking_keeps_few_particles():
     space = world.build_space()
     rng = np.random.default_rng(5)
     mcl = KLDSamplingMCL(rng=rng, restaurant=world)
-    pose = np.array([6.0, 3.8, 0.0])
+    pose = np.array([4.2, 2.66, 0.0])           # the lower corridor, by circle point 2
     mcl.initialize_pose(pose, (0.05, 0.05, 0.03))
     for i in range(10):
-        new = pose + [0.2, 0.0, 0.0]
+        new = pose + [0.14, 0.0, 0.0]
         r, a = lds_scan(space, new, rng)
         info = mcl.update(pose, new, r, a)
         pose = new
@@ -344,7 +344,7 @@ def test_global_localization_record_shapes(runs):
     assert np.allclose(r.error, np.hypot(*(r.estimate[:, :2] - r.truth[:, :2]).T))
     assert np.all(r.n_particles >= r.params.min_particles) and np.all(r.n_particles <= r.params.max_particles)
     # the robot drove the loop: it went through both doorways into the dining room and back
-    assert r.truth[:, 1].max() > 6.0 and r.truth[:, 1].min() < 3.0
+    assert r.truth[:, 1].max() > 4.2 and r.truth[:, 1].min() < 2.1
     assert np.hypot(*(r.truth[1:, :2] - LOOP[0]).T)[40:].min() < 0.3  # and came back to the start
 
 

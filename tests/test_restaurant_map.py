@@ -25,21 +25,21 @@ def test_committed_map_is_what_the_world_file_generates(tmp_path):
 
 def test_map_matches_the_walls_and_the_map_server_conventions():
     m = restaurant_map()
-    assert m.resolution == 0.05 and m.origin == (-0.5, -0.5, 0.0) and m.shape == (220, 260)
+    assert m.resolution == 0.05 and m.origin == (-0.5, -0.5, 0.0) and m.shape == (160, 188)
     centres = m.cell_centres()
     d = distance_to_segments(centres, load_restaurant().walls)
     # occupied exactly where the 5 cm thick wall reaches into the cell (centre within 2.5 + 2.5 cm)
     assert np.array_equal(m.cells == OCCUPIED, d <= 0.05 + 1e-9)
-    inside = np.all((centres > 0) & (centres < [12, 10]), axis=-1)
+    inside = np.all((centres > 0) & (centres < [8.4, 7.0]), axis=-1)
     assert np.all(m.cells[inside & (d > 0.05 + 1e-9)] == FREE)
     assert np.all(m.cells[~inside & (d > 0.05 + 1e-9)] == UNKNOWN)
-    # row 0 is the bottom of the map: the image's top row (read independently with Pillow) is y = 10.5 m
+    # row 0 is the bottom of the map: the image's top row (read independently with Pillow) is y = 7.5 m
     from PIL import Image
 
     img = np.array(Image.open(model_path("restaurant_map.pgm")))
     assert img.shape == m.shape and np.array_equal(img[::-1] == 0, m.cells == OCCUPIED)
-    assert m.cells[m.cell_of((3.0, 7.6))[0], m.cell_of((3.0, 7.6))[1]] == OCCUPIED    # table 1's edge
-    assert m.cells[tuple(m.cell_of((3.0, 7.0)))] == FREE
+    assert m.cells[tuple(m.cell_of((2.1, 5.32)))] == OCCUPIED    # table 1's edge
+    assert m.cells[tuple(m.cell_of((2.1, 4.9)))] == FREE
 
 
 def test_write_and_load_round_trip_and_negate(tmp_path):
@@ -96,11 +96,13 @@ def test_likelihood_field_is_the_distance_to_the_walls():
     centres = m.cell_centres()
     true = distance_to_segments(centres, walls)
     free = m.cells == FREE
-    # the nearest occupied cell centre lies within 5 cm (+ half a diagonal) of the wall's centre line
+    # occupied cell centres lie within 5 cm of a wall's centre line, and the cell holding the line's
+    # nearest point is occupied (its centre is within half a diagonal, 3.5 cm, of the line)
     err = d[free] - true[free]
-    assert err.max() <= 1e-9 and err.min() >= -(0.05 + 0.5 * 0.05 * np.sqrt(2)) - 1e-9
+    half_diag = 0.5 * 0.05 * np.sqrt(2)
+    assert err.max() <= half_diag + 1e-9 and err.min() >= -0.05 - 1e-9
     f = LikelihoodField.from_map(m, max_distance=2.0)
-    pts = np.array([[6.0, 2.5], [3.0, 7.0], [0.3, 0.3], [50.0, 50.0]])
+    pts = np.array([[4.2, 1.75], [2.1, 4.9], [0.3, 0.3], [50.0, 50.0]])
     ref = np.minimum(d[tuple(m.cell_of(pts[:3]).T)], 2.0)
     assert np.allclose(f.distance(pts), np.append(ref, 2.0))
     mcl = KLDSamplingMCL(rng=np.random.default_rng(0))
@@ -109,23 +111,23 @@ def test_likelihood_field_is_the_distance_to_the_walls():
 
 def test_grid_planner_paths_and_ours_against_scipy():
     g = GridPlanner(radius=0.105)
-    path, length = g.plan((1.0, 1.2), (2.5, 7.0))                     # reception → table 1
-    assert np.allclose(path[0], [1.0, 1.2]) and np.allclose(path[-1], [2.5, 7.0])
+    path, length = g.plan((0.7, 0.84), (1.75, 4.9))                    # reception → table 1
+    assert np.allclose(path[0], [0.7, 0.84]) and np.allclose(path[-1], [1.75, 4.9])
     steps = np.linalg.norm(np.diff(path[1:-1], axis=0), axis=1)
     assert np.allclose(steps[(steps > 0.06)], 0.05 * np.sqrt(2)) and np.all(steps > 0.049)   # 8-connected
     walls = load_restaurant().walls
     assert distance_to_segments(path[1:-1], walls).min() - 0.025 > 0.105 - 0.05   # inflated by the radius
     # at least the straight-line distance, and through a doorway: longer than it
-    assert length > np.hypot(1.5, 5.8) + 0.3
+    assert length > np.hypot(1.05, 4.06) + 0.3
     # the hand-written Dijkstra of Table II, on the same sparse grid graph, agrees with scipy
-    s = g.vertex((1.0, 1.2))
+    s = g.vertex((0.7, 0.84))
     ours, prev = dijkstra(g.graph, s)
     ref = scipy_dijkstra(g.graph, directed=False, indices=s)
     assert np.array_equal(np.isfinite(ours), np.isfinite(ref))
     assert np.max(np.abs(ours[np.isfinite(ref)] - ref[np.isfinite(ref)])) < 1e-9
-    goal = g.vertex((2.5, 7.0))
+    goal = g.vertex((1.75, 4.9))
     assert ours[goal] == pytest.approx(length)
-    for bad, match in (((7.0, 1.5), "inside an obstacle"), ((20.0, 1.0), "off the map"),
+    for bad, match in (((4.9, 1.0), "inside an obstacle"), ((20.0, 1.0), "off the map"),
                        ((-0.2, 1.0), "outside the floor"), ((0.1, 1.0), "within 0.105 m")):
         with pytest.raises(ValueError, match=match):
-            g.plan((1.0, 1.2), bad)
+            g.plan((0.7, 0.84), bad)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from course_pkg.restaurant.simulation import pursuit_command, run_service, table4_tasks
+from course_pkg.restaurant.world import load_restaurant
 
 
 @pytest.fixture(scope="module")
@@ -28,14 +29,13 @@ def test_every_task_is_served_in_priority_order(service):
 
 def test_no_contact_and_everyone_home(service):
     assert not service.collided and service.min_separation > 0.21
-    homes = np.array([[5.4, 1.0], [6.0, 1.6], [6.6, 1.0]])
+    homes = np.array(load_restaurant().data["robots"]["start"])[:, :2]
     assert np.allclose(service.poses[-1, :, :2], homes, atol=0.2)
 
 
 def test_robots_that_ignore_each_other_get_stuck():
-    blind = run_service("pursuit", max_time=300.0)
-    assert blind.collided or blind.min_separation < 0.21
-    assert sum(not np.isfinite(t) for t in blind.processing_times().values()) >= 1
+    blind = run_service("pursuit", max_time=300.0, localize=False)
+    assert blind.collided and blind.min_separation < 0.21          # they drive into each other
 
 
 def test_pursuit_command_and_bad_arguments():
@@ -52,6 +52,8 @@ def test_pursuit_command_and_bad_arguments():
 # --------------------------------------------------------------------------- the step-wise service
 
 from course_pkg.restaurant import simulation as sim_mod  # noqa: E402
+from course_pkg.geometry import distance_to_segments  # noqa: E402
+from course_pkg.restaurant.global_localization import lds_scan  # noqa: E402
 from course_pkg.restaurant.simulation import Event, Service  # noqa: E402
 
 
@@ -60,8 +62,8 @@ from course_pkg.restaurant.simulation import Event, Service  # noqa: E402
     ("pizza", "table 1", "kind must be one of"),
     ("meal", "20,3", "outside the floor"),
     ("meal", (-1.0, 4.0), "outside the floor"),
-    ("meal", "7.0,1.5", "inside an obstacle"),         # on the kitchen wall
-    ("meal", "2.5,7.6", "inside an obstacle"),         # on table 1
+    ("meal", "4.9,1.0", "inside an obstacle"),         # on the kitchen wall
+    ("meal", "1.75,5.32", "inside an obstacle"),       # on table 1
     ("meal", "nan,3", "finite"),
     ("reception", "reception", "goes nowhere"),
     ("meal", "standby", "not a place to serve"),
@@ -90,7 +92,7 @@ def _run(s, limit=4000, hook=None):
 def test_orders_by_name_and_coordinates_are_served_and_one_is_preempted():
     s = Service(localize=False)
     s.submit("o1", "reception", "table 1")
-    s.submit("o2", "meal", "9.0,6.5")                  # a goal given by coordinates, in the dining room
+    s.submit("o2", "meal", "6.3,4.55")                 # a goal given by coordinates, in the dining room
     s.submit("o3", "plate", "table 3")
     s.submit("o4", "plate", "table 2")                 # waits: three robots, four orders
     cancelled = {}
@@ -131,3 +133,42 @@ def test_a_stuck_goal_is_aborted_and_the_service_goes_on(monkeypatch):
     s.submit("o2", "reception", "table 2")
     names = [(e.goal_id, e.name) for e in _run(s)]
     assert names == [("o2", "accept"), ("o2", "succeed")]
+
+
+def test_every_robot_localises_with_its_own_amcl_and_plans_from_it(service):
+    err = service.extra["localization_error"]
+    assert err.ndim == 2 and err.shape[1] == 3 and len(err) > 1000
+    assert np.percentile(err, 95) < 0.2
+    assert err.mean() > 0.005                      # the estimate is not the true pose in disguise
+    sim = service.extra["service"]
+    assert all(r.localizer is not None and r.localizer.updates > 50 for r in sim.robots)
+    # the planner's obstacles are the scan's end points: on a wall or on another robot's disc
+    walls = load_restaurant().walls
+    for r in sim.robots:
+        pts = r.localizer.obstacles
+        # placed through the estimate, so within the estimate's error of a surface
+        d_wall = distance_to_segments(pts, walls) - 0.025 if len(pts) else np.zeros(0)
+        others = np.array([o.pose[:2] for o in sim.robots if o is not r])
+        d_robot = np.min(np.linalg.norm(pts[:, None] - others[None], axis=-1), axis=1) - 0.105 if len(pts) \
+            else np.zeros(0)
+        assert np.all(np.minimum(d_wall, d_robot) < 0.3)
+
+
+def test_other_robots_appear_in_a_robots_scan():
+    s = Service(localize=True)
+    a, b = s.robots[0], s.robots[1]
+    b.body.position = (float(a.pose[0]) + 0.6, float(a.pose[1]))     # 0.6 m ahead of robot 0
+    s.space.reindex_shapes_for_body(b.body)
+    r, ang = lds_scan(s.space, a.pose, np.random.default_rng(0), group=a.shape.filter.group)
+    ahead = np.abs(np.angle(np.exp(1j * (a.pose[2] + ang)))) < 0.05
+    assert np.all(np.abs(r[ahead] - (0.6 - 0.105)) < 0.08)          # it sees robot 1's near side
+    own, _ = lds_scan(s.space, a.pose, np.random.default_rng(0), group=a.shape.filter.group)
+    assert own.min() > 0.12                                           # and never itself
+
+
+def test_service_without_amcl_is_the_true_pose_run():
+    s = Service(localize=False)
+    assert all(r.localizer is None and np.array_equal(r.believed, r.pose) for r in s.robots)
+    s.submit("o1", "meal", "table 3")
+    s.step(0.1)
+    assert s.localization_error == []

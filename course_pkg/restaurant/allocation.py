@@ -76,3 +76,21 @@ def optimal_assignment(cost_matrix) -> tuple[np.ndarray, np.ndarray, float]:
         raise ValueError(f"cost_matrix must be a non-empty (R, T) matrix, got shape {c.shape}")
     rows, cols = linear_sum_assignment(c)
     return rows, cols, float(c[rows, cols].sum())
+
+
+def nearest_free(tasks, free_robots, distance) -> list[tuple[Task, int, float]]:
+    """The baseline without a market: each free robot, in index order, takes the waiting task whose
+    first point is nearest to it by ``distance(robot, task)`` (m) — robots that pick their own work,
+    the reverse of the auction, where each task in queue order picks its robot. Returns (task,
+    robot, distance) like :func:`auction`, until tasks or free robots run out."""
+    left = list(tasks)
+    sold = []
+    for robot in free_robots:
+        if not left:
+            break
+        d = np.array([distance(robot, t) for t in left], dtype=float)
+        if not np.all(np.isfinite(d)):
+            raise ValueError(f"every distance must be finite, got {d} for robot {robot}")
+        j = int(np.argmin(d))                       # ties: the task first in the list
+        sold.append((left.pop(j), robot, float(d[j])))
+    return sold

@@ -7,11 +7,25 @@ planner, and the whole service.
   (compiled, sparse); the distances are checked equal.
 * ``allocation.rR_tT``: one auction round, R free robots and T tasks with random costs, against
   the optimal assignment ``scipy.optimize.linear_sum_assignment``.
-* ``dwa.command``: one local-planner command in the restaurant with two other robots about;
-  ``service.table4``: the whole six-task service of section V (n = control steps).
+* ``dijkstra.map_grid``: single-source shortest paths over the map_server map's 8-connected grid
+  (``models/restaurant_map.yaml``, cells a robot can stand on; n = vertices with an edge), ours
+  on the sparse graph against ``scipy.sparse.csgraph.dijkstra``; the distances are checked equal.
+* One robot's control cycle in the service (:class:`~course_pkg.restaurant.simulation.Service`,
+  the filter's settings ``TRACKING_PARAMS``: 12 hit beams of the 360, the likelihood field
+  precomputed as a log table over the map, as ROS's amcl precomputes its field):
+  ``amcl.update.max_particles`` — one AMCL update of a lost robot (M_max = 5000 particles spread
+  over the floor; n = particles drawn); ``amcl.update.converged`` — one update of a tracking robot
+  (n = particles); ``dwa.command`` — one DWA command among the obstacles of its scan (n = obstacle
+  points); ``cycle.lost`` = AMCL at M_max + DWA, ``cycle.converged`` = converged AMCL + DWA (the
+  goal: ≤ 20 ms on one core, i.e. 10 Hz with a 5x margin). ``amcl.update.global_localization``:
+  the update with the global-localization settings of section III (24 hit beams, and 24 free
+  beams checked along their rays: the negative information global localization needs), at M_max.
+* ``service.table4``: the whole six-task service of section V with AMCL (n = control steps).
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -56,31 +70,90 @@ def run(quick: bool = False) -> list[BenchRow]:
         t_ours = best_time(lambda: auction(tasks, range(r), lambda i, task: cost[i, task.order]), repeat=5)
         t_peer = best_time(lambda: linear_sum_assignment(cost), repeat=5)
         rows.append(BenchRow(f"allocation.r{r}_t{t}", t_ours, "scipy.optimize.linear_sum_assignment", t_peer, r * t))
-    rows.append(_dwa_row(quick))
+    rows.append(_grid_row(quick))
+    rows += _cycle_rows(quick)
     from course_pkg.restaurant.simulation import run_service
 
+    t0 = time.perf_counter()
     run = run_service("dwa")
-    t = best_time(lambda: run_service("dwa"), repeat=1 if quick else 2)
+    t = time.perf_counter() - t0
+    if not quick:
+        t = min(t, best_time(lambda: run_service("dwa"), repeat=1))
     rows.append(BenchRow("service.table4", t, None, None, len(run.t)))
     return rows
+
+
+def _grid_row(quick):
+    from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
+
+    from course_pkg.restaurant.map_server import GridPlanner
+    from course_pkg.restaurant.world import load_restaurant
+
+    g = GridPlanner()
+    s = g.vertex(load_restaurant().task_points["reception"][0])
+    ours = dijkstra(g.graph, s)[0]
+    ref = scipy_dijkstra(g.graph, directed=False, indices=s)
+    if not (np.array_equal(np.isfinite(ours), np.isfinite(ref))
+            and np.allclose(ours[np.isfinite(ref)], ref[np.isfinite(ref)])):
+        raise RuntimeError("ours and scipy disagree on the map grid")
+    t_ours = best_time(lambda: dijkstra(g.graph, s), repeat=1 if quick else 3)
+    t_peer = best_time(lambda: scipy_dijkstra(g.graph, directed=False, indices=s), repeat=3 if quick else 10)
+    n = int(np.count_nonzero(np.diff(g.graph.indptr)))
+    return BenchRow("dijkstra.map_grid", t_ours, "scipy.sparse.csgraph.dijkstra", t_peer, n)
+
+
+def _cycle_rows(quick):
+    """AMCL (lost, converged) and DWA as one robot of the service runs them (module docstring)."""
+    from course_pkg.restaurant.dwa import DWAParams, dwa_command
+    from course_pkg.restaurant.global_localization import lds_scan
+    from course_pkg.restaurant.graph import route
+    from course_pkg.restaurant.kld import KLDParams, KLDSamplingMCL
+    from course_pkg.restaurant.simulation import OBSTACLE_RANGE, TRACKING_PARAMS
+    from course_pkg.restaurant.world import load_restaurant
+
+    rest = load_restaurant()
+    space = rest.build_space()
+    rng = np.random.default_rng(0)
+    truth = np.array([4.2, 2.24, 0.4])                    # in the corridor, near circle point 2
+    moved = truth + np.array([0.1, 0.0, 0.0])
+    ranges, angles = lds_scan(space, truth, rng)
+    repeat = 3 if quick else 10
+
+    def timed_update(mcl, start):
+        p0, w0 = start
+
+        def f():
+            mcl.particles, mcl.weights = p0, w0
+            return mcl.update(truth, moved, ranges, angles)
+        info = f()
+        return best_time(f, repeat=repeat), info
+
+    lost = KLDSamplingMCL(TRACKING_PARAMS, rng=np.random.default_rng(1), restaurant=rest)
+    t_lost, info_lost = timed_update(lost, (lost.particles, lost.weights))
+    tracking = KLDSamplingMCL(TRACKING_PARAMS, rng=np.random.default_rng(2), restaurant=rest)
+    tracking.initialize_pose(truth, (0.05, 0.05, 0.05))
+    tracking.update(truth, truth, ranges, angles)         # converged: the KLD bound's sample size
+    t_conv, info_conv = timed_update(tracking, (tracking.particles, tracking.weights))
+    glob = KLDSamplingMCL(KLDParams(), rng=np.random.default_rng(3), restaurant=rest)
+    t_glob, info_glob = timed_update(glob, (glob.particles, glob.weights))
+
+    near = ranges < OBSTACLE_RANGE
+    pts = truth[:2] + ranges[near, None] * np.column_stack([np.cos(truth[2] + angles[near]),
+                                                          np.sin(truth[2] + angles[near])])
+    pts = pts[np.sort(np.unique(np.floor(pts / 0.05).astype(np.int64), axis=0, return_index=True)[1])]
+    path = route(rest, "standby", "table 2")[0]
+    params = DWAParams()
+    t_dwa = best_time(lambda: dwa_command(truth, np.array([0.1, 0.0]), path, path[2], None, pts, params, 0.1,
+                                          others_radius=0.0), repeat=repeat, number=3)
+    return [BenchRow("amcl.update.max_particles", t_lost, None, None, info_lost.m),
+            BenchRow("amcl.update.converged", t_conv, None, None, info_conv.m),
+            BenchRow("amcl.update.global_localization", t_glob, None, None, info_glob.m),
+            BenchRow("dwa.command", t_dwa, None, None, len(pts)),
+            BenchRow("cycle.lost", t_lost + t_dwa, None, None, info_lost.m),
+            BenchRow("cycle.converged", t_conv + t_dwa, None, None, info_conv.m)]
 
 
 def _restaurant_weights():
     from course_pkg.restaurant.world import load_restaurant
 
     return load_restaurant().metric_weights()
-
-
-def _dwa_row(quick):
-    from course_pkg.restaurant.dwa import DWAParams, dwa_command
-    from course_pkg.restaurant.graph import route
-    from course_pkg.restaurant.world import load_restaurant
-
-    rest = load_restaurant()
-    path = route(rest, "standby", "table 2")[0]
-    pose = np.array([6.0, 1.2, np.pi / 2])
-    others = np.array([[4.2, 2.6], [8.0, 3.8]])
-    params = DWAParams()
-    t = best_time(lambda: dwa_command(pose, np.array([0.1, 0.0]), path, path[1], rest.walls, others, params, 0.1),
-                  repeat=3 if quick else 10, number=5)
-    return BenchRow("dwa.command", t, None, None, 1)

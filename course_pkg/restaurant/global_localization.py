@@ -12,7 +12,7 @@ from numbers import Integral
 
 import numpy as np
 
-from course_pkg.planar import cast_rays, wrap_angle
+from course_pkg.planar import ROBOT_GROUP, cast_rays, wrap_angle
 from course_pkg.restaurant.kld import KLDParams, KLDSamplingMCL, _motion
 from course_pkg.restaurant.world import load_restaurant
 from course_pkg.validation import as_float_array, positive, positive_int
@@ -21,28 +21,28 @@ from course_pkg.validation import as_float_array, positive, positive_int
 # --------------------------------------------------------------------------- the simulated robot
 
 def lds_scan(space, pose, rng: np.random.Generator, beams: int = 360, max_range: float = 3.5,
-             min_range: float = 0.12) -> tuple[np.ndarray, np.ndarray]:
+             min_range: float = 0.12, group: int = ROBOT_GROUP) -> tuple[np.ndarray, np.ndarray]:
     """A Turtlebot3 LDS-01-like scan from ``pose`` (3,): ``beams`` ray casts over 360° against
     ``space`` (:func:`course_pkg.planar.cast_rays`), Gaussian range noise σ = 0.015 m + 1 % of the
     range (its data sheet: ±15 mm to 0.5 m, ±5 % to 3.5 m), clipped to [``min_range``, ``max_range``];
     a ray that hits nothing reads ``max_range``. Returns (ranges (beams,) m, angles (beams,) rad in the
-    robot frame)."""
+    robot frame). ``group``: the scanning robot's own collision group (it does not see itself)."""
     x, y, th = as_float_array("pose", pose, (3,))
     n = positive_int("beams", beams)
     r_max = positive("max_range", max_range)
     r_min = positive("min_range", min_range)
     ang = np.arange(n) * (2 * np.pi / n)
-    r = cast_rays(space, (x, y), th + ang, r_max)
+    r = cast_rays(space, (x, y), th + ang, r_max, group)
     hit = r < r_max
     noisy = r + rng.standard_normal(n) * (0.015 + 0.01 * r)
     return np.where(hit, np.clip(noisy, r_min, r_max - 1e-9), r_max), ang
 
 
-#: The loop the robot drives (m): lower corridor → doorway (8, 5) → dining room → doorway (4, 5) → back,
+#: The loop the robot drives (m): lower corridor → doorway (5.6, 3.5) → dining room → doorway (2.8, 3.5) → back,
 #: through the circle points of Fig. 8. Seen with a 3.5 m laser, the corridor (kitchen wall) and the
 #: dining room (tables) break the floor's near-symmetries.
-LOOP = np.array([[4.0, 2.5], [6.0, 3.8], [8.0, 3.8], [8.0, 6.2], [6.0, 6.2], [4.0, 6.2], [4.0, 3.8],
-                 [4.0, 2.5]])
+LOOP = np.array([[2.8, 1.75], [4.2, 2.66], [5.6, 2.66], [5.6, 4.34], [4.2, 4.34], [2.8, 4.34], [2.8, 2.66],
+                 [2.8, 1.75]])
 
 
 @dataclass(frozen=True)

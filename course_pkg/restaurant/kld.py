@@ -60,6 +60,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from numbers import Integral
 
 import numpy as np
@@ -119,6 +120,12 @@ def kld_sample_size(k, epsilon, delta) -> float:
 
 # --------------------------------------------------------------------------- KLD-sampling loop (Table I)
 
+@lru_cache(maxsize=16)
+def _z_quantile(delta: float) -> float:
+    """z_{1−δ}, the upper 1−δ quantile of the standard normal (cached: ``norm.ppf`` costs ~1 ms)."""
+    return float(norm.ppf(1.0 - delta))
+
+
 def bin_keys(poses, bin_size) -> np.ndarray:
     """One int64 key per pose of ``poses`` (N, 3): the histogram bin (⌊x/b_x⌋, ⌊y/b_y⌋, ⌊θ/b_θ⌋) of
     ``bin_size`` (3,) = (m, m, rad), packed 21 bits per axis (|index| < 2²⁰). Shape (N,)."""
@@ -174,7 +181,7 @@ def kld_resample(particles, weights, propagate, bin_size, epsilon, delta, min_pa
     if np.any(b <= 0):
         raise ValueError(f"bin_size must be positive, got {b}")
     eps = positive("epsilon", epsilon)
-    z = float(norm.ppf(1.0 - in_open_interval("delta", delta, 0.0, 1.0)))
+    z = _z_quantile(in_open_interval("delta", delta, 0.0, 1.0))
     m_min = positive_int("min_particles", min_particles)
     m_max = positive_int("max_particles", max_particles)
     if m_max < m_min:
@@ -451,6 +458,9 @@ class KLDSamplingMCL:
         self.map = occupancy_map
         self.field = LikelihoodField.from_map(occupancy_map)
         self._near_wall = self.field.flat < 0.5 * p.free_spacing  # cells where a ray counts as blocked
+        # log(z_hit N(d; 0, σ_hit²) + z_rand / z_max) of every cell, once: a hit beam is one gather
+        hit = p.z_hit * np.exp(-0.5 * (self.field.flat / p.sigma_hit) ** 2) / (math.sqrt(2 * math.pi) * p.sigma_hit)
+        self._log_hit = np.log(hit + p.z_rand / p.max_range)
         self._alpha = np.asarray(p.alpha, dtype=float)
         self._bins = np.asarray(p.bin_size, dtype=float)
         self._lo = self.restaurant.walls.reshape(-1, 2).min(axis=0)
@@ -547,11 +557,14 @@ class KLDSamplingMCL:
         p = self.params
         out = np.zeros(len(P))
         if len(r):
-            ang = P[:, 2:3] + a[None, :]
-            ends = np.stack([P[:, 0:1] + r * np.cos(ang), P[:, 1:2] + r * np.sin(ang)], axis=-1)  # (N, K, 2)
-            d = self.field._lookup(ends)
-            hit = p.z_hit * np.exp(-0.5 * (d / p.sigma_hit) ** 2) / (math.sqrt(2 * math.pi) * p.sigma_hit)
-            out += np.log(hit + p.z_rand / p.max_range).sum(axis=1)
+            # end points x + z_k (cos(θ + φ_k), sin(θ + φ_k)) by the angle-sum rule: (N, K) products
+            # instead of (N, K) sines and cosines
+            c, s_ = np.cos(P[:, 2:3]), np.sin(P[:, 2:3])
+            bx, by = r * np.cos(a), r * np.sin(a)                # the beams in the robot frame, (K,)
+            x = P[:, 0:1] + (c * bx - s_ * by)
+            y = P[:, 1:2] + (s_ * bx + c * by)
+            # log p_k looked up in the field's precomputed table (amcl precomputes its field too)
+            out += self._log_hit[self.field.index(x, y)].sum(axis=1)
         if len(a_miss) and p.max_range - p.free_margin > p.free_spacing:
             s = np.arange(p.free_spacing, p.max_range - p.free_margin, p.free_spacing)  # (S,) along the ray
             ang = P[:, 2:3] + a_miss[None, :]  # (N, F)

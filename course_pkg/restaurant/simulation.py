@@ -35,9 +35,11 @@ import pymunk
 
 from course_pkg.planar import add_driven_body, wrap_angle
 from course_pkg.restaurant.allocation import Task, auction
-from course_pkg.geometry import distance_to_segments
+from course_pkg.geometry import compose_pose, distance_to_segments, invert_pose
 from course_pkg.restaurant.dwa import DWAParams, dwa_command, lookahead_goal, path_arclength, project_onto_path
+from course_pkg.restaurant.global_localization import lds_scan
 from course_pkg.restaurant.graph import route
+from course_pkg.restaurant.kld import KLDParams, KLDSamplingMCL, _motion
 from course_pkg.restaurant.world import load_restaurant
 from course_pkg.validation import as_float_array, positive
 
@@ -113,10 +115,12 @@ class _Robot:
         self.replans = 0
         self.goal_mark = (0.0, np.inf)            # (time, distance left) of the goal's last progress
 
+        self.localizer = None                     # _Localizer when the robot runs AMCL
+
     @property
     def believed(self):
         """The pose the robot plans from: its own estimate (with AMCL), else the true pose."""
-        return self.pose
+        return self.pose if self.localizer is None else self.localizer.estimate
 
     @property
     def pose(self):
@@ -201,6 +205,79 @@ PROGRESS_STEP = 0.05
 GOAL_CLEARANCE = 0.05
 
 
+#: AMCL in the loop (ROS amcl's and the Turtlebot3 launch file's settings where they have one):
+#: the LDS-01 turns at 5 Hz (a scan every :data:`SCAN_PERIOD` s); the filter updates once the
+#: odometry has moved :data:`UPDATE_MIN_D` m or turned :data:`UPDATE_MIN_A` rad since its last
+#: update (``update_min_d``, ``update_min_a``); between updates the pose is the last estimate
+#: moved by the odometry (amcl's map → odom correction).
+SCAN_PERIOD = 0.2
+UPDATE_MIN_D = 0.1
+UPDATE_MIN_A = 0.2
+#: The wheel odometry's own error, in the motion model's terms (α1..α4, Thrun et al. Table 5.6):
+#: what the filter's larger ``alpha`` has to cover.
+ODOMETRY_ALPHA = (0.02, 0.02, 0.02, 0.02)
+#: The filter's settings in the loop: :class:`KLDParams` with no free-ray check (tracking from a
+#: known start does not need the negative information global localization does; amcl has none),
+#: σ_hit = 0.2 m (amcl's) and a milder tempering, γ = 0.5 instead of 0.2 (the tracked cloud is
+#: small, so the over-confidence γ corrects for matters less than following the robot closely:
+#: measured over the Table IV service, p95 of the error 0.12 m with γ = 0.5, 0.19 m with 0.2).
+TRACKING_PARAMS = KLDParams(max_beams=24, max_free_beams=0, sigma_hit=0.2, alpha=(0.05, 0.05, 0.05, 0.05),
+                            likelihood_exponent=0.5)
+#: The local costmap's obstacle layer: scan end points within this range (m) are the local
+#: planner's obstacles, thinned to one per :data:`OBSTACLE_CELL` m cell (ROS marks costmap cells).
+OBSTACLE_RANGE = 1.3
+OBSTACLE_CELL = 0.05
+
+
+class _Localizer:
+    """One robot's odometry, laser and AMCL (see :data:`SCAN_PERIOD` …). ``estimate`` (3,) the pose
+    it believes; ``obstacles`` (Q, 2) the scan's end points in the map frame through that estimate."""
+
+    def __init__(self, pose, rng, params: KLDParams, restaurant):
+        self.rng = rng
+        self.mcl = KLDSamplingMCL(params, rng=rng, restaurant=restaurant)
+        self.mcl.initialize_pose(pose, (0.05, 0.05, 0.05))     # the robots start where they are told
+        self.truth_prev = np.array(pose, dtype=float)
+        self.odom = self.truth_prev.copy()          # odometry frame = map frame at t = 0
+        self.odom_at_update = self.odom.copy()
+        self.correction = compose_pose(self.mcl.estimate(), invert_pose(self.odom))
+        self.estimate = compose_pose(self.correction, self.odom)
+        self.scan = None
+        self.next_scan = 0.0
+        self.obstacles = np.empty((0, 2))
+        self.updates = 0
+
+    def sense(self, space, truth, group, t) -> None:
+        """Read the odometry (the true motion since the last call, with :data:`ODOMETRY_ALPHA`
+        noise), scan when one is due, update AMCL when moved enough, refresh the estimate."""
+        self.odom = _motion(self.odom[None], self.truth_prev, truth, self._alpha, self.rng)[0]
+        self.truth_prev = truth
+        fresh = False
+        if t >= self.next_scan - 1e-9:
+            self.scan = lds_scan(space, truth, self.rng, max_range=self.mcl.params.max_range, group=group)
+            self.next_scan = t + SCAN_PERIOD
+            fresh = True
+        d = self.odom - self.odom_at_update
+        turned = abs(float(np.pi - np.mod(np.pi - d[2], 2 * np.pi)))
+        if fresh and (np.hypot(d[0], d[1]) >= UPDATE_MIN_D or turned >= UPDATE_MIN_A):
+            self.mcl.update(self.odom_at_update, self.odom, *self.scan)
+            self.odom_at_update = self.odom.copy()
+            self.correction = compose_pose(self.mcl.estimate(), invert_pose(self.odom))
+            self.updates += 1
+        self.estimate = compose_pose(self.correction, self.odom)
+        if fresh:
+            r, a = self.scan
+            near = (r < OBSTACLE_RANGE) & (r < self.mcl.params.max_range)
+            ang = self.estimate[2] + a[near]
+            pts = self.estimate[:2] + r[near, None] * np.column_stack([np.cos(ang), np.sin(ang)])
+            if len(pts):
+                _, first = np.unique(np.floor(pts / OBSTACLE_CELL).astype(np.int64), axis=0, return_index=True)
+                pts = pts[np.sort(first)]
+            self.obstacles = pts
+
+    _alpha = np.asarray(ODOMETRY_ALPHA, dtype=float)
+
+
 class Event(NamedTuple):
     """What happened to a goal during a :meth:`Service.step`: ``name`` one of "accept" (a robot took
     it: PENDING → ACTIVE), "succeed", "abort" (with ``reason``), "cancel" (preempted or recalled);
@@ -248,6 +325,11 @@ class Service:
         self.robots = [_Robot(self.space, p, self.radius, k) for k, p in enumerate(cfg["start"])]
         for r in self.robots:
             r.point = r.home = (r.pose[:2], rest.standby[1])   # each waits at its own spot by the star
+        if self.localize:
+            streams = np.random.SeedSequence(int(seed)).spawn(len(self.robots))
+            for r, ss in zip(self.robots, streams):
+                r.localizer = _Localizer(r.pose, np.random.default_rng(ss), TRACKING_PARAMS, rest)
+        self.localization_error = []          # per moving period: |estimate − truth| (m) of each robot
         self.points = dict(rest.task_points)
         self.points["standby"] = rest.standby
         self.params = DWAParams() if planner == "dwa" else None
@@ -259,7 +341,7 @@ class Service:
         self._pending_events: list[Event] = []
         self._order = 0
         self.min_separation, self.collided = np.inf, False
-        self.log_t, self.log_poses = [], []
+        self.log_t, self.log_poses, self.log_estimates = [], [], []
         self.idle_step = False                # the last step found nothing to do
         self._lo = rest.walls.reshape(-1, 2).min(axis=0)
         self._hi = rest.walls.reshape(-1, 2).max(axis=0)
@@ -428,6 +510,7 @@ class Service:
         if self.record:
             self.log_t.append(t)
             self.log_poses.append([r.pose for r in robots])
+            self.log_estimates.append([r.believed for r in robots])
         pos = np.array([r.pose[:2] for r in robots])
         d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(robots)) * 1e9
         self.min_separation = min(self.min_separation, float(d.min()))
@@ -435,6 +518,11 @@ class Service:
         if self.idle_step:                    # nothing to do: no command, no physics
             self.time = t + dt
             return events
+        if self.localize:
+            for r in robots:
+                truth = r.pose
+                r.localizer.sense(self.space, truth, r.shape.filter.group, t)
+            self.localization_error.append([float(np.hypot(*(r.believed[:2] - r.pose[:2]))) for r in robots])
         for r in robots:
             events += self._control(r, t, dt)
         self.space.step(dt)
@@ -445,7 +533,7 @@ class Service:
 
     def _control(self, r, t, dt) -> list[Event]:
         """Robot ``r``'s command for this period (see the module docstring); its events."""
-        robots, rest, params = self.robots, self.restaurant, self.params
+        robots, rest = self.robots, self.restaurant
         events = []
         v = w = 0.0
         if r.state in ("to start", "to end", "to standby"):
@@ -465,26 +553,28 @@ class Service:
                 if r.park is None:
                     r.park = _park_point(r.route, pose[:2], rest.walls)
                 if np.hypot(*(pose[:2] - r.park)) > 0.05:
-                    others = np.array([o.believed[:2] for o in robots if o is not r])
                     hop = np.vstack([pose[:2], r.park])
-                    v, w = dwa_command(pose, r.velocity, hop, r.park, rest.walls, others, params, dt)
+                    v, w = self._dwa(r, pose, hop, r.park, dt)
             else:
                 r.park = None
                 goal = lookahead_goal(r.route, pose[:2], LOOKAHEAD)[0]
                 if self.planner == "dwa":
-                    others = np.array([o.believed[:2] for o in robots if o is not r])
                     t0, p0 = r.progress_mark
                     if t - t0 >= BLOCKED_TIME:
                         if np.hypot(*(pose[:2] - p0)) < BLOCKED_PROGRESS:
                             dist = np.array([np.hypot(*(o.believed[:2] - pose[:2])) if o is not r else np.inf
                                              for o in robots])
                             o = robots[int(np.argmin(dist))]
-                            if dist.min() < 0.8 and _rank(r) > _rank(o):
+                            if dist.min() < 0.8 and o.park is not None and o.yield_until < t:
+                                # it waits for a task point, parked on this robot's way (its pose was
+                                # off when it parked): it moves aside of this robot's route instead
+                                o.park = _park_point(r.route, o.believed[:2], rest.walls)
+                            elif dist.min() < 0.8 and _rank(r) > _rank(o):
                                 # face to face: the robot with the less urgent job gives way
                                 r.yield_until, r.park = t + YIELD_TIME, _park_point(r.route, pose[:2], rest.walls)
                                 r.replans += 1
                         r.progress_mark = (t, pose[:2])
-                    v, w = dwa_command(pose, r.velocity, r.route, goal, rest.walls, others, params, dt)
+                    v, w = self._dwa(r, pose, r.route, goal, dt)
                 else:
                     v, w = pursuit_command(pose, goal, self.vmax, self.wmax)
                 if r.task is not None:
@@ -507,6 +597,16 @@ class Service:
         r.control.angular_velocity = w
         return events
 
+    def _dwa(self, r, pose, path, goal, dt):
+        """DWA from the pose the robot believes: with AMCL, among the obstacles of its own scan (walls
+        and other robots alike, as points on their surfaces); else among the map's walls and the
+        other robots' discs."""
+        if r.localizer is not None:
+            return dwa_command(pose, r.velocity, path, goal, None, r.localizer.obstacles, self.params, dt,
+                               others_radius=0.0)
+        others = np.array([o.pose[:2] for o in self.robots if o is not r])
+        return dwa_command(pose, r.velocity, path, goal, self.restaurant.walls, others, self.params, dt)
+
     def feedback_of(self, r) -> dict:
         pose = r.believed
         return {"robot": self.names[r.index], "pose": [float(x) for x in pose], "distance_left": 0.0}
@@ -528,7 +628,7 @@ class Service:
 
 
 def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None, dt: float = 0.1, *,
-                localize: bool = False, seed: int = 0) -> ServiceRun:
+                localize: bool = True, seed: int = 0) -> ServiceRun:
     """Serve ``tasks`` (default :func:`table4_tasks`, all known at t = 0) with the three robots: a
     loop of :meth:`Service.step` until every task is done and every robot home, or ``max_time`` (s).
     ``localize``: the robots localise with AMCL (see :class:`Service`)."""
@@ -549,7 +649,9 @@ def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None, dt: f
     records = [sim.records[k] for k in sim.records]
     return ServiceRun(np.array(sim.log_t), np.array(sim.log_poses), records, sim.min_separation, sim.collided,
                       planner, {"unserved": [t.name for t in sim.waiting], "replans": [r.replans for r in sim.robots],
-                                "events": events, "service": sim})
+                                "events": events, "service": sim,
+                                "localization_error": np.array(sim.localization_error).reshape(-1, len(sim.robots)),
+                                "estimates": np.array(sim.log_estimates)})
 
 
 def _line_clear(a, b, walls, radius) -> bool:
