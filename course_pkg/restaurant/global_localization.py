@@ -90,12 +90,11 @@ def run_global_localization(seed: int = 0, steps: int = 90, params: KLDParams | 
     ``params``, started with :meth:`~KLDSamplingMCL.initialize_global`) updates. ``seed`` seeds
     everything (``numpy.random.default_rng(seed)``).
 
-    Measured with the defaults (90 steps, one loop and a bit, ≈ 0.5 s): M = 5000 for the first two
-    updates, ≈ 400 (k ≈ 20 bins) from the third or fourth on, the error below 0.2 m within 2–6
-    updates and 0.01–0.05 m at the end, for seeds 0–4. Over seeds 0–199, 198 runs end within
-    0.2 m; seeds 124 and 142 converge on a wrong place and stay there (Table I has no recovery
-    from a wrong convergence). With independent instead of low-discrepancy initial particles, 3 of
-    seeds 0–99 fail instead of none.
+    Measured with the defaults on the committed floor (90 steps, more than a loop): of seeds 0–49,
+    49 runs end within 0.2 m; seed 14 converges on a wrong place and stays there (Table I has no
+    recovery from a wrong convergence). On the floor as first drawn (12 m × 10 m, γ = 0.2): 198 of
+    seeds 0–199; with independent instead of low-discrepancy initial particles, 3 of seeds 0–99
+    failed instead of none.
     """
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, Integral) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")

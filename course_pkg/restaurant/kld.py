@@ -39,16 +39,19 @@ The experiment that drives a robot and localises it from nothing is
 :mod:`course_pkg.restaurant.global_localization`; this module is the filter alone.
 
 Additions that make global localization on this floor succeed run after run (numbers: failed runs
-of ``run_global_localization`` over seeds 0–99 with the defaults but for the one change):
+of ``run_global_localization`` over seeds 0–99 with the defaults but for the one change, measured
+on the floor as first drawn, 12 m × 10 m; on the committed floor, scaled by 0.7, see γ below):
 
 * negative information: a plain likelihood field ignores beams that return nothing; here each says
   "free to 3.5 m", checked against the same distance grid. Without it the dining room looks the
   same from any two places 3.5 m apart along its row of tables (one table ahead, the dining wall
   behind): only the beams that reach nothing, or the east wall, tell x = 6 m from x = 9.5 m
   (without: 5 of seeds 0–19 fail);
-* a tempered likelihood p(z | x)^γ, γ = 0.2, the usual correction for beams whose errors are not
+* a tempered likelihood p(z | x)^γ, the usual correction for beams whose errors are not
   independent; untempered, the first scans put nearly all the weight on a few of the 5000 uniform
-  particles, sometimes of the wrong place (γ = 1: 12 fail, γ = 0.5: 6, γ = 0.2: none);
+  particles, sometimes of the wrong place (12 m floor: γ = 1: 12 fail, γ = 0.5: 6, γ = 0.2: none;
+  the committed 8.4 m × 7 m floor, where the laser's 3.5 m sees more of it at once: γ = 0.2: 9 of
+  seeds 0–29 fail, γ = 0.1, the default: 1 of seeds 0–49, seed 14);
 * low-discrepancy initial particles (:meth:`KLDSamplingMCL.initialize_global`; iid: 3 fail);
 * particles off the floor (outside the outer walls, or inside a wall) get weight 0: the robot is on
   the floor, and the motion model alone lets a wrong cloud drift out of the building.
@@ -358,9 +361,10 @@ class KLDParams:
       ``free_spacing`` m) gets a factor ``z_miss`` (the chance the laser misses a wall) per beam;
     * ``likelihood_exponent`` γ in (0, 1]: weights ∝ p(z | x)^γ, the usual correction for beams that
       are not independent (their errors share the pose's error), which otherwise makes p(z | x) so
-      peaked that the global cloud collapses on the first few lucky particles. γ = 0.2 with
-      σ_hit = 0.3 m has the curvature of γ = 0.1 with 0.2 m but punishes a wall seen where the map
-      has none more, which is what tells the look-alike places apart;
+      peaked that the global cloud collapses on the first few lucky particles. A wide σ_hit = 0.3 m
+      with γ punishes a wall seen where the map has none more than a narrow σ_hit with a smaller
+      γ of the same curvature, which is what tells the look-alike places apart; γ = 0.1 on the
+      committed floor (the module docstring gives the failure counts);
     * ``resolution`` (m) of the likelihood-field grid; ``clearance`` (m) how far from every wall the
       uniform initial particles are (the robot's radius: 0.105 m for a Turtlebot3 Burger).
     """
@@ -380,7 +384,7 @@ class KLDParams:
     free_spacing: float = 0.2
     free_margin: float = 0.2
     max_range: float = 3.5
-    likelihood_exponent: float = 0.2
+    likelihood_exponent: float = 0.1
     resolution: float = 0.05
     clearance: float = 0.105
 
