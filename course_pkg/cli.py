@@ -133,6 +133,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _cmd_restaurant(args) -> int:
+    from course_pkg.restaurant.boss import serve
+
+    try:
+        serve(args.port, args.db, simulate=args.simulate, speed=args.speed)
+    except (ValueError, OSError) as exc:
+        return _fail(str(exc))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from course_pkg.grading import DEFAULT_TIMEOUT
 
@@ -168,6 +178,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("exercises", help="build exercises/ from solutions/, or check that it is up to date")
     p.add_argument("action", choices=["build", "check"])
     p.set_defaults(func=_cmd_exercises)
+
+    p = sub.add_parser("restaurant", help="the restaurant chapter's Boss node as an HTTP service")
+    rsub = p.add_subparsers(dest="action", required=True, parser_class=_Parser, metavar="ACTION")
+    r = rsub.add_parser("serve", help="serve the Boss node on 127.0.0.1 (POST /orders, GET /orders/ID, ...)")
+    r.add_argument("--port", type=int, required=True, help="TCP port on 127.0.0.1 (0: a free one, printed)")
+    r.add_argument("--db", required=True, metavar="FILE", help="the SQLite file of the orders (created if missing)")
+    r.add_argument("--simulate", action="store_true", help="the three simulated robots serve the orders")
+    r.add_argument("--speed", type=_positive_float, default=20.0, metavar="X",
+                   help="with --simulate: simulated seconds per wall second (default 20)")
+    r.set_defaults(func=_cmd_restaurant)
     return parser
 
 
