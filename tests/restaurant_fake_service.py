@@ -6,7 +6,7 @@ import numpy as np
 
 from course_pkg.restaurant.world import load_restaurant
 
-FIXED_END = {"reception": "reception", "meal delivery": "kitchen"}
+FIXED_END = {"reception": "reception", "meal delivery": "kitchen", "meal": "kitchen"}
 
 
 class FakeService:
@@ -25,7 +25,7 @@ class FakeService:
     def submit(self, goal_id, kind, point):
         if not isinstance(point, str) or point not in self.r.task_points:
             raise ValueError(f"unreachable or unknown point {point!r}")
-        if kind == "plate retrieval":
+        if kind in ("plate retrieval", "plate"):
             stops = [point, "kitchen"]
         elif kind in FIXED_END:
             stops = [FIXED_END[kind], point]

@@ -293,7 +293,8 @@ class Dispatcher:
         self.store, self.service = store, service
         self.speed, self.dt = positive("speed", speed), positive("dt", dt)
         self.feedback: dict[int, dict] = {}
-        self._submitted: set[int] = set()
+        self._submitted: set[int] = set()       # given to the simulation (in this run)
+        self._running: set[int] = set()         # accepted by a robot, not finished
         self._cancels: list[int] = []
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -325,6 +326,7 @@ class Dispatcher:
                 while self.service.time < target and time.monotonic() < budget:
                     self._handle(self.service.step(self.dt))
                     self._dispatch()
+                self._poll_feedback()
                 self._stop.wait(0.005)
         except BaseException as exc:   # kept for /health: a dead dispatcher must be visible
             self.error = exc
@@ -353,19 +355,35 @@ class Dispatcher:
                 continue
             self._submitted.add(oid)
 
+    def _poll_feedback(self):
+        """The latest feedback of every running goal, from the simulation's ``feedback(goal_id)``
+        when it has one (actionlib's feedback topic; events carry it only at transitions)."""
+        poll = getattr(self.service, "feedback", None)
+        if not callable(poll):
+            return
+        for oid in list(self._running):
+            fb = poll(str(oid))
+            if fb is not None:
+                self._keep_feedback(oid, fb)
+
+    def _keep_feedback(self, oid, fb):
+        self.feedback[oid] = {"robot": fb["robot"], "pose": [float(v) for v in fb["pose"]],
+                              "distance_left": float(fb["distance_left"])}
+
     def _handle(self, events):
         for ev in events:
             goal_id, event, feedback, reason = _event_fields(ev)
             oid = int(goal_id)
             if feedback is not None:
-                self.feedback[oid] = {"robot": feedback["robot"], "pose": [float(v) for v in feedback["pose"]],
-                                      "distance_left": float(feedback["distance_left"])}
+                self._keep_feedback(oid, feedback)
             if event in EVENTS:
                 robot = feedback["robot"] if feedback is not None else None
                 new = self._apply(oid, event, reason, robot)
-                if new is not None and new.terminal:
+                if new in (GoalState.ACTIVE, GoalState.PREEMPTING):
+                    self._running.add(oid)
+                elif new is not None and new.terminal:
                     self.feedback.pop(oid, None)
-                    self._submitted.discard(oid)
+                    self._running.discard(oid)
 
     def _apply(self, oid, event, text="", robot=None) -> GoalState | None:
         try:
