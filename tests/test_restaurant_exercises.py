@@ -26,7 +26,8 @@ def _failures(result) -> str:
 
 def test_ids_and_notebook():
     assert list(EX) == ["restaurant.dijkstra", "restaurant.shortest_path", "restaurant.kld_sample_size",
-                        "restaurant.auction"]
+                        "restaurant.auction", "restaurant.dwa_score", "restaurant.action_transition"]
+    assert all(EX[i].function == i.split(".")[1] for i in ("restaurant.dwa_score", "restaurant.action_transition"))
     assert exercises.NOTEBOOKS == {"restaurant": list(EX)}
     assert [e.id for e in notebook_exercises("restaurant")] == list(EX)
     assert get_exercise("restaurant.auction").function == "auction_winners"
@@ -239,3 +240,79 @@ def test_solutions_are_written_from_the_tables():
     assert nb.metadata["course"] == {"chapter": "restaurant", "notebook": "restaurant", "role": "solution"}
     for ex in exercises.EXERCISES:
         assert f'check("{ex.id}", {ex.function})' in code
+
+
+# --------------------------------------------------------------------------- dwa_score
+
+def test_dwa_score_reference_is_the_planners_cost_for_every_rollout():
+    """The reference, point by point, against dwa_evaluate's vectorised (T3) on the floor."""
+    from course_pkg.restaurant.dwa import dwa_evaluate
+    from course_pkg.restaurant.world import load_restaurant
+
+    rest = load_restaurant()
+    route = np.array([rest.standby[0], rest.circle_points[2], rest.circle_points[1],
+                      rest.task_points["reception"][0]])
+    score = EX["restaurant.dwa_score"].reference
+    n_inf = 0
+    for pose, vel in [((6.0, 1.0, np.pi), (0.1, 0.0)), ((3.5, 0.3, -1.5), (0.2, 0.0)), ((7.3, 2.0, 1.5), (0.0, 0.0))]:
+        ev = dwa_evaluate(pose, vel, route, route[2], rest.walls)
+        ours = np.array([score(t, route, route[2], rest.walls) for t in ev.trajectories])
+        assert np.allclose(ours, ev.cost, rtol=1e-9, atol=1e-9, equal_nan=False)
+        n_inf += int(np.isinf(ev.cost).sum())
+    assert n_inf > 0                      # the scenes include discarded rollouts (near the walls)
+
+
+def _score(traj, path, goal, walls, *, at_end=False, discard=True):
+    traj, path, goal = np.asarray(traj, float), np.asarray(path, float), np.asarray(goal, float)
+    walls = np.asarray(walls, float).reshape(-1, 2, 2)
+    if traj.ndim != 2 or traj.shape[1] not in (2, 3) or len(traj) == 0 or not np.all(np.isfinite(traj)) or path.shape[-1:] != (2,) \
+            or len(path) == 0 or goal.shape != (2,):
+        raise ValueError("bad")
+    from course_pkg.restaurant.dwa import clearance, distance_to_segments
+    pts = traj[-1:, :2] if at_end else traj[:, :2]
+    delta = float(clearance(pts, walls).min())
+    if delta < 0.05 and discard:
+        return float("inf")
+    seg = np.stack([path[:-1], path[1:]], 1) if len(path) > 1 else np.stack([path, path], 1)
+    c = 252 * np.exp(-3 * max(delta, 0)) if delta + 0.105 <= 1.0 else 0.0
+    return 32 * float(distance_to_segments(traj[-1, :2], seg)) + 24 * float(np.linalg.norm(traj[-1, :2] - goal)) + 0.01 * c
+
+
+@pytest.mark.parametrize("wrong,label", [
+    (lambda *a: _score(*a, at_end=True), "the closest approach is in the middle"),
+    (lambda *a: _score(*a, discard=False), "safety margin"),
+])
+def test_dwa_score_wrong_obstacle_terms_fail(wrong, label):
+    assert run_checks(EX["restaurant.dwa_score"], _score).status == "passed"     # the right one passes
+    result = run_checks(EX["restaurant.dwa_score"], wrong)
+    assert result.status == "failed" and label in _failures(result)
+
+
+# --------------------------------------------------------------------------- action_transition
+
+def _transition(state, event, drop=()):
+    table = {("PENDING", "accept"): "ACTIVE", ("RECALLING", "accept"): "PREEMPTING",
+             ("PENDING", "reject"): "REJECTED", ("RECALLING", "reject"): "REJECTED",
+             ("PENDING", "cancel_request"): "RECALLING", ("ACTIVE", "cancel_request"): "PREEMPTING",
+             ("PENDING", "cancel"): "RECALLED", ("RECALLING", "cancel"): "RECALLED",
+             ("ACTIVE", "cancel"): "PREEMPTED", ("PREEMPTING", "cancel"): "PREEMPTED",
+             ("ACTIVE", "succeed"): "SUCCEEDED", ("PREEMPTING", "succeed"): "SUCCEEDED",
+             ("ACTIVE", "abort"): "ABORTED", ("PREEMPTING", "abort"): "ABORTED"}
+    if (state, event) in drop or (state, event) not in table:
+        raise ValueError(f"{event} in {state}")
+    return table[(state, event)]
+
+
+def test_action_transition_an_independent_table_passes_and_plausible_wrong_ones_fail():
+    ex = EX["restaurant.action_transition"]
+    assert run_checks(ex, _transition).status == "passed"
+    strict = run_checks(ex, lambda s, e: _transition(s, e, drop={("PENDING", "cancel"), ("PREEMPTING", "succeed")}))
+    assert strict.status == "failed" and "PENDING + cancel" in _failures(strict)
+
+    def no_op(state, event):                 # actionlib's quiet "return False": the state unchanged
+        try:
+            return _transition(state, event)
+        except ValueError:
+            return state
+    lax = run_checks(ex, no_op)
+    assert lax.status == "failed" and "cancel_request in PREEMPTING" in _failures(lax)

@@ -1,7 +1,8 @@
 """Exercises of the restaurant chapter (notebook ``restaurant``): the global planner's Dijkstra
 (Table II) and the path it reads back, the KLD sample size of the adaptive localization (Table I,
-line 16), and one round of the Boss node's market (section IV.2, Fig. 7), each checked against the
-package's reference on edge cases first, then seeded random inputs.
+line 16), one round of the Boss node's market (section IV.2, Fig. 7), the score of one DWA
+trajectory (Table III) and the action protocol's goal states (section IV.2, actionlib), each checked
+against the package's reference on edge cases first, then seeded random inputs.
 
 The student writes plain functions of arrays. Two references are thin wrappers:
 :func:`dijkstra_distances` keeps the distances of :func:`~course_pkg.restaurant.graph.dijkstra`
@@ -15,7 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.restaurant.actions import EVENTS, TRANSITIONS, GoalState, next_state
 from course_pkg.restaurant.allocation import PRIORITY, Task, auction
+from course_pkg.restaurant.dwa import DWAParams, clearance, distance_to_segments, inflation_cost, rollout
 from course_pkg.restaurant.graph import dijkstra, route, shortest_path
 from course_pkg.restaurant.kld import kld_sample_size
 from course_pkg.restaurant.world import load_restaurant
@@ -58,6 +61,54 @@ def auction_winners(costs, priorities):
     for task, robot, _ in auction(tasks, range(n_robots), lambda r, t: c[r, t.order]):
         winners[task.order] = robot
     return winners
+
+
+def dwa_score(trajectory, path, goal, walls):
+    """Reference: Table III's cost (T3) of one DWA rollout, ROS's default weights
+    (:class:`~course_pkg.restaurant.dwa.DWAParams`: 32, 24, 0.01; robot radius 0.105 m, walls of
+    half thickness 0.025 m, safety margin 0.05 m, inflation radius 1.0 m, scaling 3.0 1/m).
+
+    ``trajectory`` (m, 3) [x, y, θ] (or (m, 2)), the rollout's points after the start (m, rad);
+    ``path`` (P, 2) the global path (a polyline, m); ``goal`` (2,) the local goal (m); ``walls``
+    (S, 2, 2) segments (m), S may be 0. With δ the smallest clearance of the robot disc along the
+    trajectory (:func:`~course_pkg.restaurant.dwa.clearance`), ``inf`` when δ < safety margin (the
+    rollout is discarded), else
+
+        32 · d_path(end) + 24 · |end − goal| + 0.01 · c_obs(δ),   c_obs (C): 252 e^(−3 δ) while
+        δ + 0.105 ≤ 1.0, else 0;
+
+    d_path the distance of the last point to the nearest segment of ``path``. The same numbers as
+    :func:`~course_pkg.restaurant.dwa.dwa_evaluate`'s ``cost`` for each of its rollouts.
+    """
+    params = DWAParams()
+    traj = as_float_array("trajectory", trajectory)
+    if traj.ndim != 2 or traj.shape[1] not in (2, 3) or len(traj) == 0:
+        raise ValueError(f"trajectory must have shape (m, 3) or (m, 2) with m >= 1, got {traj.shape}")
+    p = as_float_array("path", path, (None, 2))
+    if len(p) == 0:
+        raise ValueError("path must hold at least one point")
+    g = as_float_array("goal", goal, (2,))
+    w = as_float_array("walls", walls)
+    w = np.empty((0, 2, 2)) if w.size == 0 and w.ndim >= 1 else as_float_array("walls", w, (None, 2, 2))
+    delta = float(np.min(clearance(traj[:, :2], w, robot_radius=params.robot_radius)))
+    if delta < params.safety_margin:
+        return float("inf")
+    end = traj[-1, :2]
+    segments = np.stack([p[:-1], p[1:]], axis=1) if len(p) > 1 else np.stack([p, p], axis=1)
+    d_path = float(distance_to_segments(end, segments))
+    d_goal = float(np.linalg.norm(end - g))
+    c_obs = float(inflation_cost(delta, params))
+    return (params.path_distance_bias * d_path + params.goal_distance_bias * d_goal
+            + params.occdist_scale * c_obs)
+
+
+def action_transition(state, event):
+    """Reference: actionlib's server goal state after ``event`` in ``state`` (names as strings,
+    e.g. ``action_transition("PENDING", "accept") == "ACTIVE"``): :func:`~course_pkg.restaurant.
+    actions.next_state`; ValueError for an unknown state or event or an illegal transition."""
+    if not isinstance(state, str):
+        raise ValueError(f"state must be a state's name (a str), got {state!r}")
+    return next_state(state, event).name
 
 
 # --------------------------------------------------------------------------- case helpers
@@ -266,6 +317,89 @@ def _auction_cases(rng):
     return cases
 
 
+def _dwa_cases(rng):
+    rest = load_restaurant()
+    walls = rest.walls
+    p = DWAParams()
+    corridor = np.array([[0.0, 0.0], [4.0, 0.0]])
+    far = np.empty((0, 2, 2))
+    straight = np.column_stack([np.linspace(0.022, 0.33, 15), np.zeros(15), np.zeros(15)])
+    wall_y = lambda y: np.array([[[-5.0, y], [5.0, y]]])          # noqa: E731
+    near_mid = np.array([[0.1, 0.0, 0.0], [0.2, 0.25, 0.0], [0.3, 0.0, 0.0]])   # swerves toward y = 0.6
+    route = np.array([rest.standby[0], rest.circle_points[2], rest.circle_points[1], rest.task_points["reception"][0]])
+    start = np.array([rest.standby[0][0], rest.standby[0][1], np.pi])
+    floor_roll = rollout(start, [[0.22, 0.0], [0.22, 1.0], [0.1, -2.0], [0.0, 2.84]], p.sim_time, p.n_steps)
+    cases = [
+        Case((straight, corridor, np.array([0.33, 0.0]), far),
+             "edge: no walls, the rollout ends on the path at the goal: cost 0"),
+        Case((straight, corridor, np.array([0.8, 0.0]), far),
+             "edge: no walls, on the path 0.47 m short of the goal: 24 × 0.47 = 11.28"),
+        Case((straight + [0.0, 0.1, 0.0], corridor, np.array([0.8, 0.0]), far),
+             "edge: 0.1 m beside the path: path term 32 × 0.1 = 3.2 on top of the goal term"),
+        Case((straight, corridor, np.array([0.33, 0.0]), wall_y(0.6)),
+             "edge: a wall 0.6 m away: clearance 0.6 − 0.025 − 0.105 = 0.47 m, c_obs = 252 e^(−1.41) = 61.5, "
+             "× 0.01"),
+        Case((straight, corridor, np.array([0.33, 0.0]), wall_y(1.5)),
+             "edge: a wall 1.5 m away: clearance + radius beyond the 1.0 m inflation radius, c_obs = 0"),
+        Case((straight, corridor, np.array([0.33, 0.0]), wall_y(0.15)),
+             "edge: the robot overlaps a wall 0.15 m away (clearance −0.02 m): discarded, inf"),
+        Case((straight, corridor, np.array([0.33, 0.0]), wall_y(0.17)),
+             "edge: clearance 0.04 m, above 0 but below the 0.05 m safety margin: discarded, inf"),
+        Case((near_mid, corridor, np.array([0.3, 0.0]), wall_y(0.6)),
+             "edge: the closest approach is in the middle of the rollout, not at its end: c_obs uses the "
+             "smallest clearance along it"),
+        Case((straight, np.array([[0.0, 1.0]]), np.array([0.33, 0.0]), far),
+             "edge: a path of one point: d_path is the distance to that point"),
+        Case((straight, np.array([[-2.0, 0.0], [0.0, 0.0]]), np.array([0.33, 0.0]), far),
+             "edge: the end lies beyond the path's last point: d_path to that point (0.33 m), not to the "
+             "line through it"),
+        Case((straight[:, :2], corridor, np.array([0.5, 0.2]), wall_y(0.6)),
+             "edge: a trajectory of (x, y) points only, (m, 2)"),
+        Case((straight[-1:], corridor, np.array([0.5, 0.2]), wall_y(-0.7)),
+             "edge: a one-point trajectory"),
+        Case((floor_roll[0], route, route[2], walls),
+             "edge: the floor: from the standby point, straight ahead at 0.22 m/s toward the reception"),
+        Case((floor_roll[3], route, route[2], walls),
+             "edge: the floor: turning in place at 2.84 rad/s (the end point is the start)"),
+        Case((np.zeros((4, 4)), corridor, np.array([0.3, 0.0]), far), "bad input: a (4, 4) trajectory must raise ValueError"),
+        Case((np.zeros((0, 3)), corridor, np.array([0.3, 0.0]), far), "bad input: an empty trajectory must raise ValueError"),
+        Case((np.full((3, 3), np.nan), corridor, np.array([0.3, 0.0]), far),
+             "bad input: a NaN trajectory must raise ValueError"),
+        Case((straight, np.zeros((0, 2)), np.array([0.3, 0.0]), far), "bad input: an empty path must raise ValueError"),
+        Case((straight, corridor, np.array([0.3, 0.0, 0.0]), far), "bad input: a goal of 3 numbers must raise ValueError"),
+        Case((straight, corridor, np.array([0.3, 0.0]), np.zeros((2, 3))),
+             "bad input: walls of shape (2, 3) must raise ValueError"),
+    ]
+    for _ in range(5):
+        pose = np.array([rng.uniform(0.5, 11.5), rng.uniform(0.5, 4.5), rng.uniform(-np.pi, np.pi)])
+        v, w = rng.uniform(0.0, 0.22), rng.uniform(-2.84, 2.84)
+        traj = rollout(pose, [[v, w]], p.sim_time, p.n_steps)[0]
+        k = rng.choice(len(rest.circle_points), 3, replace=False)
+        path = np.vstack([pose[:2], rest.circle_points[k]])
+        cases.append(Case((traj, path, path[1], walls),
+                          "random: a rollout of a random (v, ω) from a random pose on the floor's lower half, "
+                          "its walls, a path through random circle points"))
+    return cases
+
+
+def _action_cases(rng):
+    legal = [(s.name, e) for s in GoalState for e in EVENTS if (s, e) in TRANSITIONS]
+    illegal = [(s.name, e) for s in GoalState for e in EVENTS if (s, e) not in TRANSITIONS]
+    why = {("PENDING", "cancel"): " (a goal no robot has begun is recalled directly)",
+           ("RECALLING", "accept"): " (accepted while its cancel is pending: PREEMPTING)",
+           ("PREEMPTING", "succeed"): " (the robot got there before it stopped)"}
+    cases = [Case((s, e), f"edge: {s} + {e} → {TRANSITIONS[(GoalState[s], e)].name}{why.get((s, e), '')}")
+             for s, e in legal]
+    for s, e in illegal:
+        cases.append(Case((s, e), f"bad input: {e} in {s} is illegal in actionlib, must raise ValueError"))
+    cases += [Case(("LOST", "accept"), "bad input: LOST is a client-side state, not the server's: ValueError"),
+              Case(("ACTIVE", "preempt"), "bad input: an unknown event must raise ValueError"),
+              Case(("active", "accept"), "bad input: state names are upper case: ValueError")]
+    for k in rng.choice(len(legal), 4, replace=False):
+        cases.append(Case(legal[int(k)], "random: a legal transition"))
+    return cases
+
+
 EXERCISES = [
     Exercise(id="restaurant.dijkstra", function="dijkstra_distances", reference=dijkstra_distances,
              make_cases=_dijkstra_cases, points=2.0,
@@ -279,6 +413,12 @@ EXERCISES = [
     Exercise(id="restaurant.auction", function="auction_winners", reference=auction_winners,
              make_cases=_auction_cases, points=2.0,
              summary="Fig. 7, section IV.2: one round of the market, by priority then lowest bid"),
+    Exercise(id="restaurant.dwa_score", function="dwa_score", reference=dwa_score,
+             make_cases=_dwa_cases, points=2.0,
+             summary="Table III: the cost of one DWA rollout (path, goal, obstacle terms)"),
+    Exercise(id="restaurant.action_transition", function="action_transition", reference=action_transition,
+             make_cases=_action_cases, points=1.0,
+             summary="section IV.2, actionlib: a goal's next state, illegal transitions refused"),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
