@@ -14,6 +14,7 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
 import httpx
+import numpy as np
 import pytest
 import uvicorn
 
@@ -247,3 +248,59 @@ def test_kill_9_and_restart_on_the_same_db_keeps_every_accepted_order(tmp_path):
 def test_serve_refuses_a_bad_port():
     with pytest.raises(ValueError, match="port"):
         boss.serve(70000, "x.db")
+
+
+# --------------------------------------------------------------------------- with the chapter's simulation
+
+def test_cancel_preempts_a_running_goal_of_the_pymunk_service_and_the_robot_goes_home(tmp_path):
+    from course_pkg.restaurant.simulation import Service
+
+    sims = []
+
+    def factory():
+        sims.append(Service())
+        return sims[-1]
+
+    with live(tmp_path / "o.db", simulate=True, factory=factory, speed=100.0) as url, httpx.Client(base_url=url) as c:
+        oid = c.post("/orders", json={"kind": "plate", "table": "table 3", "key": "p"}).json()["id"]
+        running = wait_for(c, oid, {"ACTIVE"}, 60)
+        sim = sims[0]
+        k = sim.names.index(running["robot"])
+        deadline = time.monotonic() + 60
+        while np.hypot(*(sim.robots[k].pose[:2] - sim.robots[k].home[0])) < 0.5:   # let it drive off
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        r = c.post(f"/orders/{oid}/cancel")
+        assert r.status_code == 202 and r.json()["state"] == "PREEMPTING"
+        order = wait_for(c, oid, {"PREEMPTED"}, 60)
+        assert [h["event"] for h in order["history"]] == ["accept", "cancel_request", "cancel"]
+        assert sim.robots[k].task is None                  # it dropped the task at once
+        deadline = time.monotonic() + 120
+        while not sim.quiescent:                           # every robot idle at its standby spot
+            assert time.monotonic() < deadline, "the robot did not return to standby"
+            time.sleep(0.1)
+
+
+def test_end_to_end_simulate_subprocess_to_succeeded_and_a_bad_goal_is_rejected_while_others_go_on(tmp_path):
+    with boss.ServerProcess(tmp_path / "o.db", simulate=True, speed=100.0) as server, \
+            httpx.Client(base_url=server.url) as c:
+        good = c.post("/orders", json={"kind": "reception", "table": "table 1", "key": "door"}).json()["id"]
+        # 0.02 m of clearance from the west wall: on the floor (201), but too close for the planner
+        bad = c.post("/orders", json={"kind": "meal", "table": [0.15, 3.0], "key": "wall"})
+        assert bad.status_code == 201
+        rejected = wait_for(c, bad.json()["id"], {"REJECTED", "ABORTED"}, 60)
+        assert rejected["reason"] and rejected["result"]["state"] == rejected["state"]
+        seen = {wait_for(c, good, {"ACTIVE", "SUCCEEDED"}, 60)["state"]}
+        done = wait_for(c, good, {"SUCCEEDED"}, 120)
+        assert c.get("/health").json()["sim_time"] > 0
+    assert [h["event"] for h in done["history"]] == ["accept", "succeed"] and done["robot"] in ("R1", "R2", "R3")
+    assert seen <= {"ACTIVE", "SUCCEEDED"}
+
+
+def test_kill_restart_run_mid_service_loses_nothing_and_serves_nothing_twice():
+    out = boss.kill_restart_run(boss.SECTION_V_ORDERS[:4])
+    assert out["accepted"] == 4 and out["unfinished"] == 0
+    assert out["states_at_kill"].get("ACTIVE", 0) >= 1 and out["states_at_kill"].get("SUCCEEDED", 0) >= 1
+    assert out["lost"] == 0 and out["served_twice"] == 0 and out["duplicates"] == 0
+    assert out["aborted_at_restart"] == out["states_at_kill"]["ACTIVE"]   # the recovery rule, and only it
+    assert out["succeeded"] + out["aborted_at_restart"] == 4

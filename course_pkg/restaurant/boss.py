@@ -531,3 +531,168 @@ def serve(port: int, db, simulate: bool = False, speed: float = DEFAULT_SPEED) -
     print(f"boss node listening on http://127.0.0.1:{sock.getsockname()[1]}", flush=True)
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning", access_log=False))
     server.run(sockets=[sock])
+
+
+# --------------------------------------------------------------------------- a server in a subprocess
+
+#: The six orders of section V (Table IV), as the end devices post them: (kind, table).
+SECTION_V_ORDERS = [("reception", "table 1"), ("reception", "table 2"), ("meal", "table 3"), ("meal", "table 2"),
+                    ("plate", "table 3"), ("plate", "table 1")]
+
+
+class ServerProcess:
+    """``python -m course_pkg restaurant serve --port 0 --db DB [--simulate --speed X]`` in a
+    subprocess, on a free port of 127.0.0.1; ``url`` once ``GET /health`` answers 200.
+    ``kill()`` sends SIGKILL (no shutdown of any kind), ``stop()`` SIGTERM (uvicorn's graceful
+    shutdown). A context manager: leaving it stops the server if it still runs."""
+
+    def __init__(self, db, *, simulate: bool = False, speed: float = DEFAULT_SPEED, timeout: float = 60.0):
+        import subprocess
+        import tempfile
+
+        import httpx
+
+        from course_pkg.paths import repo_root
+
+        cmd = [sys.executable, "-m", "course_pkg", "restaurant", "serve", "--port", "0", "--db", str(db)]
+        if simulate:
+            cmd += ["--simulate", "--speed", repr(float(positive("speed", speed)))]
+        self._stderr = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen(cmd, cwd=repo_root(), stdout=subprocess.PIPE, stderr=self._stderr, text=True)
+        line = self.proc.stdout.readline()
+        if not line.startswith("boss node listening on "):
+            self.proc.kill()
+            self.proc.wait()
+            raise RuntimeError(f"the Boss node did not start: {self._stderr_text()}")
+        self.url = line.split()[-1]
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                if httpx.get(self.url + "/health", timeout=5).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                self.kill()
+                raise RuntimeError(f"the Boss node did not answer /health: {self._stderr_text()}")
+            time.sleep(0.05)
+
+    def _stderr_text(self) -> str:
+        self._stderr.seek(0)
+        return self._stderr.read().decode(errors="replace")[-2000:]
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def kill(self) -> None:
+        """SIGKILL: the process dies at once, nothing is flushed or closed."""
+        import signal
+
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(30)
+
+    def stop(self) -> int:
+        """SIGTERM, then wait for the graceful shutdown; the exit code."""
+        import signal
+
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(30)
+            except Exception:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        self._stderr.close()
+        return False
+
+
+def _wait_until(client, done, timeout: float, poll: float = 0.1) -> list[dict]:
+    """Poll ``GET /orders`` until ``done(orders)`` or ``timeout`` (s); the last orders."""
+    deadline = time.monotonic() + timeout
+    while True:
+        orders = client.get("/orders").json()["orders"]
+        if done(orders) or time.monotonic() > deadline:
+            return orders
+        time.sleep(poll)
+
+
+def kill_restart_run(orders=None, *, speed: float = 100.0, timeout: float = 300.0) -> dict:
+    """The Boss node with --simulate, killed (SIGKILL) in the middle of the service and started
+    again on the same SQLite file; counts the orders lost and served twice.
+
+    ``orders``: (kind, table) pairs (default :data:`SECTION_V_ORDERS`), posted with keys
+    ``device-0`` …; the server is killed once at least one order has SUCCEEDED while another is
+    ACTIVE. After the restart every device posts its order again with the same key (it never saw
+    the answer, say) and the service runs until every order is finished, or ``timeout`` (s, wall).
+
+    Returns ``accepted`` (orders whose POST was answered 201/200 before the kill), ``lost`` (of
+    those, the ones missing after the restart, or under another id), ``served_twice`` (orders a
+    robot accepted more than once, over both runs, plus keys that the retry turned into a second
+    order), ``duplicates`` (that second term alone), ``aborted_at_restart`` (ACTIVE at the kill,
+    ABORTED by the recovery rule), ``succeeded``, ``unfinished`` (not terminal at the end: the
+    count is then incomplete), ``states_at_kill`` (read from the SQLite file after the kill) and
+    ``final_states`` (state → count), and ``sim_time_at_kill`` (s, just before the kill).
+    """
+    import tempfile
+    from collections import Counter
+
+    import httpx
+
+    orders = list(SECTION_V_ORDERS if orders is None else orders)
+    if not orders:
+        raise ValueError("orders must hold at least one (kind, table) pair")
+    timeout = positive("timeout", timeout)
+    with tempfile.TemporaryDirectory() as tmp:
+        db = Path(tmp) / "orders.db"
+        accepted = {}
+        with ServerProcess(db, simulate=True, speed=speed) as server, \
+                httpx.Client(base_url=server.url, timeout=30) as c:
+            for k, (kind, table) in enumerate(orders):
+                r = c.post("/orders", json={"kind": kind, "table": table, "key": f"device-{k}"})
+                if r.status_code in (200, 201):
+                    accepted[f"device-{k}"] = r.json()["id"]
+
+            def mid_service(os_):
+                states = {o["state"] for o in os_}
+                return "SUCCEEDED" in states and "ACTIVE" in states
+
+            _wait_until(c, mid_service, timeout)
+            sim_time_at_kill = c.get("/health").json().get("sim_time", float("nan"))
+            server.kill()
+        # what the file holds after the kill: the states the restart starts from
+        with sqlite3.connect(db) as con:
+            at_kill = [{"state": row[0]} for row in con.execute("SELECT state FROM orders")]
+        con.close()
+        with ServerProcess(db, simulate=True, speed=speed) as server, \
+                httpx.Client(base_url=server.url, timeout=30) as c:
+            retries = {}
+            for k, (kind, table) in enumerate(orders):
+                r = c.post("/orders", json={"kind": kind, "table": table, "key": f"device-{k}"})
+                retries[f"device-{k}"] = (r.status_code, r.json().get("id"))
+            final = _wait_until(c, lambda os_: all(GoalState[o["state"]].terminal for o in os_), timeout)
+            history = {o["id"]: c.get(f"/orders/{o['id']}").json()["history"] for o in final}
+    by_key = {o["key"]: o for o in final}
+    lost = sum(1 for key, oid in accepted.items() if key not in by_key or by_key[key]["id"] != oid)
+    duplicates = sum(1 for key, (status, oid) in retries.items() if key in accepted and oid != accepted[key])
+    accepted_twice = sum(1 for h in history.values() if sum(e["event"] == "accept" for e in h) > 1)
+    return {
+        "accepted": len(accepted),
+        "lost": lost,
+        "served_twice": accepted_twice + duplicates,
+        "duplicates": duplicates,
+        "aborted_at_restart": sum(1 for o in final if o["reason"] == RESTART_REASON),
+        "succeeded": sum(1 for o in final if o["state"] == "SUCCEEDED"),
+        "unfinished": sum(1 for o in final if not GoalState[o["state"]].terminal),
+        "states_at_kill": dict(Counter(o["state"] for o in at_kill)),
+        "final_states": dict(Counter(o["state"] for o in final)),
+        "sim_time_at_kill": float(sim_time_at_kill),
+    }
