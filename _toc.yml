@@ -56,5 +56,6 @@ parts:
           - file: book/restaurant/navigation
           - file: book/restaurant/allocation
           - file: book/restaurant/service
+          - file: book/restaurant/iot
           - file: book/restaurant/results
           - file: book/restaurant/exercises

@@ -73,7 +73,7 @@ def test_post_is_idempotent_by_key_and_get_list_health(tmp_path):
         assert {k: order[k] for k in ("id", "kind", "table", "state", "robot", "feedback")} == {
             "id": oid, "kind": "meal", "table": "table 2", "state": "PENDING", "robot": None, "feedback": None}
         r2 = c.post("/orders", json={"kind": "reception", "table": [3.0, 3.0], "key": "phone-2"})
-        assert r2.status_code == 201
+        assert r2.status_code == 201 and r2.json()["id"] == oid + 1     # the retries used up no id
         assert [o["id"] for o in c.get("/orders").json()["orders"]] == [oid, r2.json()["id"]]
         assert c.get("/orders/999").status_code == 404
 

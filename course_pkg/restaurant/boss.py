@@ -26,7 +26,8 @@ unknown kind or table, a position outside the floor or inside an obstacle → 42
 
 **Durability.** An order is committed to SQLite (the standard library's ``sqlite3``; WAL journal,
 ``synchronous=FULL``) before its 201 is sent, and so is every state change. The client key is a
-UNIQUE column: concurrent retries of one key meet in the database, not in Python.
+UNIQUE column, and the look-up and the insert are one ``BEGIN IMMEDIATE`` transaction: concurrent
+retries of one key are serialised by the database (other processes on the file included).
 
 **Recovery rule** (at every start, in one transaction, before the first request is served):
 
@@ -206,11 +207,13 @@ class Store:
         when the key is known with another kind or table."""
         target = json.dumps(table)
         with self._lock, self._tx():
-            cur = self._db.execute(
-                "INSERT INTO orders (key, kind, target, state, created) VALUES (?, ?, ?, ?, ?) "
-                "ON CONFLICT(key) DO NOTHING", (key, kind, target, GoalState.PENDING.name, time.time()))
-            created = cur.rowcount == 1
+            # look first: a conflicting INSERT would still use up an AUTOINCREMENT id (a gap in the ids)
             row = self._db.execute("SELECT * FROM orders WHERE key = ?", (key,)).fetchone()
+            created = row is None
+            if created:
+                self._db.execute("INSERT INTO orders (key, kind, target, state, created) VALUES (?, ?, ?, ?, ?)",
+                                 (key, kind, target, GoalState.PENDING.name, time.time()))
+                row = self._db.execute("SELECT * FROM orders WHERE key = ?", (key,)).fetchone()
         if not created and (row["kind"], row["target"]) != (kind, target):
             raise ValueError(f"key {key!r} was already used for order {row['id']} "
                              f"({row['kind']} to {json.loads(row['target'])!r})")
@@ -492,12 +495,14 @@ def create_app(db, simulate: bool = False, *, speed: float = DEFAULT_SPEED, serv
         if s.terminal:
             return error(409, f"order {oid} is already finished ({s.name})")
         if s in (GoalState.PENDING, GoalState.ACTIVE):
+            d = state.get("dispatcher")
+            now = d.sim_time if d is not None else None
             try:
-                s = await run_in_threadpool(store.transition, oid, "cancel_request", "cancel requested by the client")
+                s = await run_in_threadpool(store.transition, oid, "cancel_request", "cancel requested by the client",
+                                            None, now)
             except ValueError:               # it finished meanwhile
                 order = await run_in_threadpool(store.get, oid)
                 return error(409, f"order {oid} is already finished ({order['state']})")
-            d = state.get("dispatcher")
             if d is not None:
                 d.request_cancel(oid)
             elif s is GoalState.RECALLING:    # no robots: nobody else will ever recall it
