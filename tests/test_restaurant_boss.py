@@ -304,3 +304,11 @@ def test_kill_restart_run_mid_service_loses_nothing_and_serves_nothing_twice():
     assert out["lost"] == 0 and out["served_twice"] == 0 and out["duplicates"] == 0
     assert out["aborted_at_restart"] == out["states_at_kill"]["ACTIVE"]   # the recovery rule, and only it
     assert out["succeeded"] + out["aborted_at_restart"] == 4
+
+
+def test_the_command_refuses_a_bad_port_with_exit_code_2(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "course_pkg", "restaurant", "serve", "--port", "70000",
+                           "--db", str(tmp_path / "o.db")], cwd=repo_root(), capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2 and "port must be an integer in 0-65535" in done.stderr
+    assert not (tmp_path / "o.db").exists()
