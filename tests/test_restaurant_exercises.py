@@ -268,7 +268,8 @@ def _score(traj, path, goal, walls, *, at_end=False, discard=True):
     if traj.ndim != 2 or traj.shape[1] not in (2, 3) or len(traj) == 0 or not np.all(np.isfinite(traj)) or path.shape[-1:] != (2,) \
             or len(path) == 0 or goal.shape != (2,):
         raise ValueError("bad")
-    from course_pkg.restaurant.dwa import clearance, distance_to_segments
+    from course_pkg.geometry import distance_to_segments
+    from course_pkg.restaurant.path import clearance
     pts = traj[-1:, :2] if at_end else traj[:, :2]
     delta = float(clearance(pts, walls).min())
     if delta < 0.05 and discard:

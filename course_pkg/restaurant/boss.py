@@ -108,7 +108,7 @@ def _floor_checker(restaurant=None):
             if not (radius <= x <= width - radius and radius <= y <= height - radius):
                 return None, (f"table position ({x:g}, {y:g}) m is outside the floor "
                               f"(0-{width:g} m by 0-{height:g} m, less the robot radius {radius:g} m)")
-            from course_pkg.restaurant.dwa import clearance   # robot disc to the walls' surfaces
+            from course_pkg.restaurant.path import clearance   # robot disc to the walls' surfaces
             c = float(clearance([x, y], r.walls, robot_radius=radius))
             if c < 0:
                 return None, (f"table position ({x:g}, {y:g}) m is inside an obstacle "

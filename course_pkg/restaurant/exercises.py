@@ -16,11 +16,13 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.geometry import distance_to_segments
 from course_pkg.restaurant.actions import EVENTS, TRANSITIONS, GoalState, next_state
 from course_pkg.restaurant.allocation import PRIORITY, Task, auction
-from course_pkg.restaurant.dwa import DWAParams, clearance, distance_to_segments, inflation_cost, rollout
+from course_pkg.restaurant.dwa import DWAParams, inflation_cost, rollout
 from course_pkg.restaurant.graph import dijkstra, route, shortest_path
 from course_pkg.restaurant.kld import kld_sample_size
+from course_pkg.restaurant.path import clearance
 from course_pkg.restaurant.world import load_restaurant
 from course_pkg.validation import as_float_array
 
@@ -71,7 +73,7 @@ def dwa_score(trajectory, path, goal, walls):
     ``trajectory`` (m, 3) [x, y, θ] (or (m, 2)), the rollout's points after the start (m, rad);
     ``path`` (P, 2) the global path (a polyline, m); ``goal`` (2,) the local goal (m); ``walls``
     (S, 2, 2) segments (m), S may be 0. With δ the smallest clearance of the robot disc along the
-    trajectory (:func:`~course_pkg.restaurant.dwa.clearance`), ``inf`` when δ < safety margin (the
+    trajectory (:func:`~course_pkg.restaurant.path.clearance`), ``inf`` when δ < safety margin (the
     rollout is discarded), else
 
         32 · d_path(end) + 24 · |end − goal| + 0.01 · c_obs(δ),   c_obs (C): 252 e^(−3 δ) while
