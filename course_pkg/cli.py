@@ -137,7 +137,7 @@ def _cmd_restaurant(args) -> int:
     from course_pkg.restaurant.boss import serve
 
     try:
-        serve(args.port, args.db, simulate=args.simulate, speed=args.speed)
+        serve(args.port, args.db, simulate=args.simulate, speed=args.speed, localize=not args.no_localize)
     except (ValueError, OSError) as exc:
         return _fail(str(exc))
     return 0
@@ -187,6 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--simulate", action="store_true", help="the three simulated robots serve the orders")
     r.add_argument("--speed", type=_positive_float, default=20.0, metavar="X",
                    help="with --simulate: simulated seconds per wall second (default 20)")
+    r.add_argument("--no-localize", action="store_true",
+                   help="with --simulate: the robots plan from their true poses, not their AMCL estimates (faster)")
     r.set_defaults(func=_cmd_restaurant)
     return parser
 

@@ -399,11 +399,12 @@ class Dispatcher:
 
 # --------------------------------------------------------------------------- the app
 
-def default_service():
-    """The chapter's step-wise simulation of the three robots (``simulation.Service``)."""
+def default_service(localize: bool = True):
+    """The chapter's step-wise simulation of the three robots (``simulation.Service``);
+    ``localize``: each robot plans from its own AMCL estimate (else from its true pose)."""
     from course_pkg.restaurant.simulation import Service
 
-    return Service()
+    return Service(localize=localize)
 
 
 def create_app(db, simulate: bool = False, *, speed: float = DEFAULT_SPEED, service_factory=None):
@@ -522,14 +523,15 @@ def create_app(db, simulate: bool = False, *, speed: float = DEFAULT_SPEED, serv
     return app
 
 
-def serve(port: int, db, simulate: bool = False, speed: float = DEFAULT_SPEED) -> None:
+def serve(port: int, db, simulate: bool = False, speed: float = DEFAULT_SPEED, localize: bool = True) -> None:
     """Serve the Boss node on http://127.0.0.1:``port`` (0: a free port) until stopped; prints
-    ``boss node listening on http://127.0.0.1:PORT`` once the socket is bound."""
+    ``boss node listening on http://127.0.0.1:PORT`` once the socket is bound. ``simulate``,
+    ``speed``: see :func:`create_app`; ``localize``: see :func:`default_service`."""
     import uvicorn
 
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise ValueError(f"port must be an integer in 0-65535, got {port!r}")
-    app = create_app(db, simulate, speed=speed)
+    app = create_app(db, simulate, speed=speed, service_factory=lambda: default_service(localize))
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.bind(("127.0.0.1", port))
@@ -551,7 +553,8 @@ class ServerProcess:
     ``kill()`` sends SIGKILL (no shutdown of any kind), ``stop()`` SIGTERM (uvicorn's graceful
     shutdown). A context manager: leaving it stops the server if it still runs."""
 
-    def __init__(self, db, *, simulate: bool = False, speed: float = DEFAULT_SPEED, timeout: float = 60.0):
+    def __init__(self, db, *, simulate: bool = False, speed: float = DEFAULT_SPEED, localize: bool = True,
+                 timeout: float = 60.0):
         import subprocess
         import tempfile
 
@@ -562,6 +565,8 @@ class ServerProcess:
         cmd = [sys.executable, "-m", "course_pkg", "restaurant", "serve", "--port", "0", "--db", str(db)]
         if simulate:
             cmd += ["--simulate", "--speed", repr(float(positive("speed", speed)))]
+            if not localize:
+                cmd.append("--no-localize")
         self._stderr = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(cmd, cwd=repo_root(), stdout=subprocess.PIPE, stderr=self._stderr, text=True)
         line = self.proc.stdout.readline()
@@ -630,12 +635,12 @@ def _wait_until(client, done, timeout: float, poll: float = 0.1) -> list[dict]:
         time.sleep(poll)
 
 
-def kill_restart_run(orders=None, *, speed: float = 100.0, timeout: float = 300.0) -> dict:
+def kill_restart_run(orders=None, *, speed: float = 100.0, localize: bool = True, timeout: float = 300.0) -> dict:
     """The Boss node with --simulate, killed (SIGKILL) in the middle of the service and started
     again on the same SQLite file; counts the orders lost and served twice.
 
     ``orders``: (kind, table) pairs (default :data:`SECTION_V_ORDERS`), posted with keys
-    ``device-0`` …; the server is killed once at least one order has SUCCEEDED while another is
+    ``device-0`` …; ``localize`` as for :func:`default_service`; the server is killed once at least one order has SUCCEEDED while another is
     ACTIVE. After the restart every device posts its order again with the same key (it never saw
     the answer, say) and the service runs until every order is finished, or ``timeout`` (s, wall).
 
@@ -659,7 +664,7 @@ def kill_restart_run(orders=None, *, speed: float = 100.0, timeout: float = 300.
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "orders.db"
         accepted = {}
-        with ServerProcess(db, simulate=True, speed=speed) as server, \
+        with ServerProcess(db, simulate=True, speed=speed, localize=localize) as server, \
                 httpx.Client(base_url=server.url, timeout=30) as c:
             for k, (kind, table) in enumerate(orders):
                 r = c.post("/orders", json={"kind": kind, "table": table, "key": f"device-{k}"})
@@ -677,7 +682,7 @@ def kill_restart_run(orders=None, *, speed: float = 100.0, timeout: float = 300.
         with sqlite3.connect(db) as con:
             at_kill = [{"state": row[0]} for row in con.execute("SELECT state FROM orders")]
         con.close()
-        with ServerProcess(db, simulate=True, speed=speed) as server, \
+        with ServerProcess(db, simulate=True, speed=speed, localize=localize) as server, \
                 httpx.Client(base_url=server.url, timeout=30) as c:
             retries = {}
             for k, (kind, table) in enumerate(orders):
