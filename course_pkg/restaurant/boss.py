@@ -370,8 +370,12 @@ class Dispatcher:
                 self._keep_feedback(oid, fb)
 
     def _keep_feedback(self, oid, fb):
-        self.feedback[oid] = {"robot": fb["robot"], "pose": [float(v) for v in fb["pose"]],
-                              "distance_left": float(fb["distance_left"])}
+        # through actions.Feedback: a pose that is not [x, y, θ] or a negative distance is refused
+        # (said on stderr; the service goes on with the last good feedback)
+        try:
+            self.feedback[oid] = Feedback(str(fb["robot"]), fb["pose"], fb["distance_left"]).as_dict()
+        except (ValueError, KeyError, TypeError) as exc:
+            print(f"boss: order {oid}: bad feedback from the simulation: {exc!r}", file=sys.stderr)
 
     def _handle(self, events):
         for ev in events:
