@@ -312,3 +312,18 @@ def test_the_command_refuses_a_bad_port_with_exit_code_2(tmp_path):
                           timeout=120)
     assert done.returncode == 2 and "port must be an integer in 0-65535" in done.stderr
     assert not (tmp_path / "o.db").exists()
+
+
+def test_the_counts_see_a_lost_order_a_second_dispatch_and_a_duplicate():
+    """What a wrong Boss node would give: re-queueing ACTIVE orders at a restart (two accepts),
+    forgetting an order, or not keeping the key (a second order on the retry)."""
+    accepted = {"a": 1, "b": 2, "c": 3}
+    final = [{"key": "a", "id": 1}, {"key": "c", "id": 3}, {"key": "c2", "id": 4}]
+    history = {1: [{"event": "accept"}, {"event": "accept"}, {"event": "succeed"}],
+               3: [{"event": "accept"}, {"event": "succeed"}], 4: []}
+    retries = {"a": (200, 1), "b": (201, 5), "c": (200, 3)}
+    assert boss.count_lost_and_twice(accepted, retries, final, history) == {
+        "lost": 1, "served_twice": 2, "duplicates": 1}
+    clean = {1: history[3], 3: history[3]}
+    assert boss.count_lost_and_twice({"a": 1, "c": 3}, {"a": (200, 1), "c": (200, 3)}, final, clean) == {
+        "lost": 0, "served_twice": 0, "duplicates": 0}

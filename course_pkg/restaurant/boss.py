@@ -639,6 +639,21 @@ def _wait_until(client, done, timeout: float, poll: float = 0.1) -> list[dict]:
         time.sleep(poll)
 
 
+def count_lost_and_twice(accepted: dict, retries: dict, final: list, history: dict) -> dict:
+    """What :func:`kill_restart_run` counts, from what the client saw.
+
+    ``accepted`` key → id answered before the kill; ``retries`` key → (status, id) of the same POST
+    after the restart; ``final`` the orders of ``GET /orders`` at the end; ``history`` id → its
+    events (``GET /orders/{id}``'s ``history``). Returns ``lost`` (accepted keys missing at the end,
+    or under another id), ``duplicates`` (accepted keys the retry gave a new id), ``served_twice``
+    (orders with more than one "accept" event, plus ``duplicates``)."""
+    by_key = {o["key"]: o for o in final}
+    lost = sum(1 for key, oid in accepted.items() if key not in by_key or by_key[key]["id"] != oid)
+    duplicates = sum(1 for key, (_, oid) in retries.items() if key in accepted and oid != accepted[key])
+    accepted_twice = sum(1 for h in history.values() if sum(e["event"] == "accept" for e in h) > 1)
+    return {"lost": lost, "served_twice": accepted_twice + duplicates, "duplicates": duplicates}
+
+
 def kill_restart_run(orders=None, *, speed: float = 100.0, localize: bool = True, timeout: float = 300.0) -> dict:
     """The Boss node with --simulate, killed (SIGKILL) in the middle of the service and started
     again on the same SQLite file; counts the orders lost and served twice.
@@ -694,15 +709,10 @@ def kill_restart_run(orders=None, *, speed: float = 100.0, localize: bool = True
                 retries[f"device-{k}"] = (r.status_code, r.json().get("id"))
             final = _wait_until(c, lambda os_: all(GoalState[o["state"]].terminal for o in os_), timeout)
             history = {o["id"]: c.get(f"/orders/{o['id']}").json()["history"] for o in final}
-    by_key = {o["key"]: o for o in final}
-    lost = sum(1 for key, oid in accepted.items() if key not in by_key or by_key[key]["id"] != oid)
-    duplicates = sum(1 for key, (status, oid) in retries.items() if key in accepted and oid != accepted[key])
-    accepted_twice = sum(1 for h in history.values() if sum(e["event"] == "accept" for e in h) > 1)
+    counts = count_lost_and_twice(accepted, retries, final, history)
     return {
         "accepted": len(accepted),
-        "lost": lost,
-        "served_twice": accepted_twice + duplicates,
-        "duplicates": duplicates,
+        **counts,
         "aborted_at_restart": sum(1 for o in final if o["reason"] == RESTART_REASON),
         "succeeded": sum(1 for o in final if o["state"] == "SUCCEEDED"),
         "unfinished": sum(1 for o in final if not GoalState[o["state"]].terminal),
