@@ -20,7 +20,6 @@ import uvicorn
 
 from course_pkg.paths import repo_root
 from course_pkg.restaurant import boss
-from course_pkg.restaurant.actions import GoalState
 
 sys.path.insert(0, os.path.dirname(__file__))
 from restaurant_fake_service import FakeService  # noqa: E402

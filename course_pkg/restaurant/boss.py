@@ -55,11 +55,15 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import socket
 import sqlite3
+import subprocess
 import sys
+import tempfile
 import threading
 import time
+from collections import Counter
 from contextlib import asynccontextmanager
 from pathlib import Path
 
@@ -559,9 +563,6 @@ class ServerProcess:
 
     def __init__(self, db, *, simulate: bool = False, speed: float = DEFAULT_SPEED, localize: bool = True,
                  timeout: float = 60.0):
-        import subprocess
-        import tempfile
-
         import httpx
 
         from course_pkg.paths import repo_root
@@ -601,16 +602,12 @@ class ServerProcess:
 
     def kill(self) -> None:
         """SIGKILL: the process dies at once, nothing is flushed or closed."""
-        import signal
-
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGKILL)
         self.proc.wait(30)
 
     def stop(self) -> int:
         """SIGTERM, then wait for the graceful shutdown; the exit code."""
-        import signal
-
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
             try:
@@ -671,9 +668,6 @@ def kill_restart_run(orders=None, *, speed: float = 100.0, localize: bool = True
     count is then incomplete), ``states_at_kill`` (read from the SQLite file after the kill) and
     ``final_states`` (state → count), and ``sim_time_at_kill`` (s, just before the kill).
     """
-    import tempfile
-    from collections import Counter
-
     import httpx
 
     orders = list(SECTION_V_ORDERS if orders is None else orders)
