@@ -107,8 +107,8 @@ MALFORMED = [
     (json.dumps({"kind": "meal", "table": "kitchen", "key": "k"}).encode(), 422, "unknown table"),
     (json.dumps({"kind": "meal", "table": [13.0, 2.0], "key": "k"}).encode(), 422, "outside the floor"),
     (json.dumps({"kind": "meal", "table": [-1.0, 2.0], "key": "k"}).encode(), 422, "outside the floor"),
-    (json.dumps({"kind": "meal", "table": [2.5, 7.6], "key": "k"}).encode(), 422, "inside an obstacle"),  # table 1
-    (json.dumps({"kind": "meal", "table": [7.0, 1.5], "key": "k"}).encode(), 422, "inside an obstacle"),  # kitchen wall
+    (json.dumps({"kind": "meal", "table": [1.75, 5.32], "key": "k"}).encode(), 422, "inside an obstacle"),  # table 1
+    (json.dumps({"kind": "meal", "table": [4.9, 1.0], "key": "k"}).encode(), 422, "inside an obstacle"),  # kitchen wall
     (json.dumps({"kind": "meal", "table": [1.0], "key": "k"}).encode(), 422, "position [x, y]"),
     (json.dumps({"kind": "meal", "table": [True, 1.0], "key": "k"}).encode(), 422, "position [x, y]"),
     (json.dumps({"kind": "meal", "table": "table 1", "key": ""}).encode(), 422, "key must be"),

@@ -24,6 +24,12 @@ proves each criterion rejects it).
   nearest-free baseline (:func:`allocation.nearest_free`: each free robot takes the task nearest to
   it), over the optimum (Hungarian method), averaged; ``allocation.market_advantage`` (check):
   nearest-free's mean minus the market's, > 0 (the market beats nearest-free).
+* ``service.orders_lost``, ``service.orders_served_twice`` (checks, both = 0): the Boss node as
+  an HTTP service with the simulated robots (:func:`course_pkg.restaurant.boss.kill_restart_run`):
+  the six section V orders posted, the server killed with SIGKILL while one order has succeeded
+  and another is being served, started again on the same SQLite file, every device posting its
+  order again with the same key; accepted orders missing afterwards, and orders given to a robot
+  twice (or duplicated by the retry).
 * ``dijkstra.max_difference`` (m, check): ours against ``scipy.sparse.csgraph.dijkstra`` on the
   circle-point graph from every source, < 1e-9; ``dijkstra.map_grid_max_difference`` (m, check):
   the same on the map_server map's 8-connected grid (43 000 vertices), < 1e-9.
@@ -80,6 +86,8 @@ CRITERIA.update({
     "allocation.market_over_optimal_mean": between(1.0, 1.10),
     "allocation.nearest_over_optimal_mean": between(1.0, 1.5),
     "allocation.market_advantage": at_least(1e-3, "(nearest-free's mean minus the market's)"),
+    "service.orders_lost": equals(0),
+    "service.orders_served_twice": equals(0),
     "dijkstra.max_difference": at_most(1e-9, "m"),
     "dijkstra.map_grid_max_difference": at_most(1e-9, "m"),
     "amcl.final_particles": at_most(1500, "(0.3 M_max)"),
@@ -101,6 +109,10 @@ WRONG.update({
                                                   "index order (first-free), over the same sets"),
     "allocation.nearest_over_optimal_mean": (0.97, "an 'optimum' that is not one (any assignment below it)"),
     "allocation.market_advantage": (-0.01, "a market no better than robots picking their nearest task"),
+    "service.orders_lost": (1.0, "an order stored only after its 201 was sent (or not in WAL mode): the kill "
+                                 "loses it"),
+    "service.orders_served_twice": (1.0, "a retried POST with the same key made a second order, or the goal that "
+                                         "was ACTIVE at the kill was sent to a robot again after the restart"),
     "dijkstra.max_difference": (0.5, "a Dijkstra that keeps the first distance found (no relaxation)"),
     "dijkstra.map_grid_max_difference": (0.05, "a Dijkstra that skips the diagonal edges (one cell off, or more)"),
     "amcl.final_particles": (5000.0, "no KLD adaptation: M stays at M_max = 5000"),
@@ -209,6 +221,17 @@ def reproduce(quick: bool = False) -> list:
              study["nearest"]),
         _row("allocation.market_advantage", "check", "nearest-free's mean ratio minus the market's", "1", None,
              study["nearest"] - study["market"]),
+    ]
+    from course_pkg.restaurant.boss import kill_restart_run
+
+    http = kill_restart_run()
+    LAST_RUNS["http"] = http
+    rows += [
+        _row("service.orders_lost", "check",
+             f"HTTP Boss node killed (SIGKILL) mid-service and restarted: of {http['accepted']} accepted orders, "
+             "lost", "1", None, float(http["lost"])),
+        _row("service.orders_served_twice", "check", "the same run: orders a robot was given twice, or duplicated "
+             "by a retry", "1", None, float(http["served_twice"])),
     ]
     from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
 

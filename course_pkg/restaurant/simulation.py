@@ -3,14 +3,20 @@
 At t = 0 the Boss node holds two receptions, two meal deliveries and two plate retrievals
 (``models/restaurant_world.json``, key ``tasks``). Each control period T = 0.1 s:
 
+0. with ``localize`` (the default), every robot reads its odometry, scans with its LDS-01 (5 Hz,
+   pymunk ray casts in which the other robots appear) and updates its own AMCL
+   (:class:`~course_pkg.restaurant.kld.KLDSamplingMCL` on the map_server map's likelihood field)
+   once it has moved :data:`UPDATE_MIN_D` m or turned :data:`UPDATE_MIN_A` rad; everything below
+   uses the pose it believes, never the true one;
 1. the Boss node auctions the waiting tasks to the idle robots (:func:`~course_pkg.restaurant.
    allocation.auction`; a bid is the length of the robot's Dijkstra route to the task's first
    point);
 2. every busy robot follows its route — task point → circle points → task point, Fig. 8 — with the
-   local planner (``planner``: "dwa", the paper's, Table III, with the other robots as obstacles; or
-   "pursuit", plain heading control that ignores them, for contrast). With DWA, a task point serves
-   one robot at a time (the next waits :data:`HOLD_DISTANCE` short of it), and a robot stuck behind
-   another replans its route around it (``dwa.detour_path``);
+   local planner (``planner``: "dwa", the paper's, Table III, among the obstacles of its own scan —
+   or, without AMCL, the map's walls and the other robots' discs; or "pursuit", plain heading
+   control that ignores them, for contrast). With DWA, a task point serves one robot at a time
+   (the next parks beside its route :data:`HOLD_DISTANCE` short of it), a robot stuck face to face
+   with a more urgent one gives way, and one parked on another's way moves aside;
 3. at each end of a task it stops for the task's service time (greeting, loading, unloading);
 4. a robot with nothing left to do drives to the standby point (the star of Fig. 8e).
 
@@ -631,7 +637,10 @@ def run_service(planner: str = "dwa", max_time: float = 600.0, tasks=None, dt: f
                 localize: bool = True, seed: int = 0) -> ServiceRun:
     """Serve ``tasks`` (default :func:`table4_tasks`, all known at t = 0) with the three robots: a
     loop of :meth:`Service.step` until every task is done and every robot home, or ``max_time`` (s).
-    ``localize``: the robots localise with AMCL (see :class:`Service`)."""
+    ``localize`` (default True): every robot localises with its own AMCL and plans from its estimate
+    (see :class:`Service`); False: the robots drive on their true poses (the run before AMCL was in
+    the loop: the same trajectories, bit for bit). ``extra`` holds the events, the
+    :class:`Service`, ``localization_error`` (periods, robots) m and ``estimates`` (K, robots, 3)."""
     if planner not in ("dwa", "pursuit"):
         raise ValueError(f"planner must be 'dwa' or 'pursuit', got {planner!r}")
     dt = positive("dt", dt)
