@@ -49,8 +49,8 @@ def _csr(weights):
 def dijkstra(weights, source: int) -> tuple[np.ndarray, np.ndarray]:
     """Table II: shortest distances from ``source`` over the graph ``weights`` (V, V), where
     ``weights[u, v] > 0`` is the length of edge u → v and 0 means no edge. ``weights`` is a dense
-    array, as Table II reads it, or a ``scipy.sparse`` matrix (the map grid's 57 200 cells: a dense
-    matrix would be 26 GB); the loop is the same.
+    array, as Table II reads it, or a ``scipy.sparse`` matrix (the map grid's 30 080 cells: a dense
+    matrix would be 7 GB); the loop is the same.
 
     Returns ``dist`` (V,) (∞ where unreachable) and ``previous`` (V,) int, −1 for the source and
     unreachable vertices.
