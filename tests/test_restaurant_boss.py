@@ -97,6 +97,10 @@ def test_200_concurrent_posts_are_each_accepted_exactly_once(tmp_path):
     assert {o["key"]: o["id"] for o in orders} == {k: v[0][1] for k, v in by_key.items()}
 
 
+_FLOOR = json.loads((repo_root() / "models" / "restaurant_world.json").read_text())
+_WIDTH = _FLOOR["size"][0]
+_MID = {w["name"]: [(w["a"][0] + w["b"][0]) / 2, (w["a"][1] + w["b"][1]) / 2] for w in _FLOOR["walls"]}
+
 MALFORMED = [
     (b"{not json", 400, "not JSON"),
     (b'["kind", "meal"]', 422, "JSON object"),
@@ -105,10 +109,10 @@ MALFORMED = [
     (json.dumps({"kind": "dessert", "table": "table 1", "key": "k"}).encode(), 422, "unknown kind"),
     (json.dumps({"kind": "meal", "table": "table 9", "key": "k"}).encode(), 422, "unknown table"),
     (json.dumps({"kind": "meal", "table": "kitchen", "key": "k"}).encode(), 422, "unknown table"),
-    (json.dumps({"kind": "meal", "table": [13.0, 2.0], "key": "k"}).encode(), 422, "outside the floor"),
+    (json.dumps({"kind": "meal", "table": [_WIDTH + 1.0, 2.0], "key": "k"}).encode(), 422, "outside the floor"),
     (json.dumps({"kind": "meal", "table": [-1.0, 2.0], "key": "k"}).encode(), 422, "outside the floor"),
-    (json.dumps({"kind": "meal", "table": [2.5, 7.6], "key": "k"}).encode(), 422, "inside an obstacle"),  # table 1
-    (json.dumps({"kind": "meal", "table": [7.0, 1.5], "key": "k"}).encode(), 422, "inside an obstacle"),  # kitchen wall
+    (json.dumps({"kind": "meal", "table": _MID["table 1"], "key": "k"}).encode(), 422, "inside an obstacle"),
+    (json.dumps({"kind": "meal", "table": _MID["kitchen wall"], "key": "k"}).encode(), 422, "inside an obstacle"),
     (json.dumps({"kind": "meal", "table": [1.0], "key": "k"}).encode(), 422, "position [x, y]"),
     (json.dumps({"kind": "meal", "table": [True, 1.0], "key": "k"}).encode(), 422, "position [x, y]"),
     (json.dumps({"kind": "meal", "table": "table 1", "key": ""}).encode(), 422, "key must be"),
