@@ -217,6 +217,14 @@ Answers that need no understanding (always ValueError, zeros, ones, the input, a
 
 Exit code 0 when grading ran, whatever the scores; 2 on a bad argument (a file that is not a
 notebook, an unknown --notebook id, a bad option)."""
+def _cmd_restaurant(args) -> int:
+    from course_pkg.restaurant.boss import serve
+
+    try:
+        serve(args.port, args.db, simulate=args.simulate, speed=args.speed, localize=not args.no_localize)
+    except (ValueError, OSError) as exc:
+        return _fail(str(exc))
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -267,6 +275,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="release: the folder to write; autograder: the exercise notebook (or its id)")
     p.add_argument("--out", metavar="FILE.zip", help="autograder: the bundle to write")
     p.set_defaults(func=_cmd_exercises)
+
+    p = sub.add_parser("restaurant", help="the restaurant chapter's Boss node as an HTTP service")
+    rsub = p.add_subparsers(dest="action", required=True, parser_class=_Parser, metavar="ACTION")
+    r = rsub.add_parser("serve", help="serve the Boss node on 127.0.0.1 (POST /orders, GET /orders/ID, ...)")
+    r.add_argument("--port", type=int, required=True, help="TCP port on 127.0.0.1 (0: a free one, printed)")
+    r.add_argument("--db", required=True, metavar="FILE", help="the SQLite file of the orders (created if missing)")
+    r.add_argument("--simulate", action="store_true", help="the three simulated robots serve the orders")
+    r.add_argument("--speed", type=_positive_float, default=20.0, metavar="X",
+                   help="with --simulate: simulated seconds per wall second (default 20)")
+    r.add_argument("--no-localize", action="store_true",
+                   help="with --simulate: the robots plan from their true poses, not their AMCL estimates (faster)")
+    r.set_defaults(func=_cmd_restaurant)
     return parser
 
 
