@@ -21,7 +21,7 @@ from course_pkg.report import ROW_KINDS, Criterion
 #: (branch fuzzy-pid, issue 14) and restaurant (issue 11). Their tests are strict xfails, so they
 #: start failing (XPASS) the moment the chapter gains CRITERIA/WRONG: the lead empties this list
 #: when merging those branches. Nothing else may be exempted.
-EXPECTED_MISSING_UNTIL_MERGE = ["restaurant"]
+EXPECTED_MISSING_UNTIL_MERGE: list[str] = []
 
 #: Chapters whose quick reproduction is too long for this test: the same ``reproduce`` code path
 #: with a smaller sweep. Row ids do not depend on these arguments (only on the schemes), so the ids
