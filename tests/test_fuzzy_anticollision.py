@@ -160,5 +160,5 @@ def test_animation_is_self_contained_html():
     from course_pkg.fuzzy.plots import avoidance_animation
 
     html = avoidance_animation(run_anticollision(0, max_time=3.0), every=10)
-    assert "<script" in html and "http://" not in html.split("<script")[1][:200]
-    assert html.count("data:image/png;base64") >= 3
+    assert "<script" in html and "http://" not in html and "https://" not in html
+    assert html.count('"iVBOR') >= 3  # at least three PNG frames in the player

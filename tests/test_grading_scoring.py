@@ -29,6 +29,8 @@ def _fill(v, x):
         return bool(x)
     if isinstance(v, (int, float, np.number)):
         return type(v)(x)
+    if isinstance(v, str):  # a name-valued answer: "0" / "1", which is no state, no label
+        return str(x)
     return v
 
 

@@ -255,7 +255,8 @@ def _matches(exercise: Exercise, expected: Outcome, got: Outcome) -> bool:
 
 
 def _filled(value, fill):
-    """``value``'s structure with every number replaced by ``fill`` (arrays keep shape and dtype)."""
+    """``value``'s structure with every number (and every string) replaced by ``fill`` (arrays
+    keep shape and dtype)."""
     if isinstance(value, np.ndarray):
         return np.full_like(value, fill) if value.dtype.kind in "biufc" else value
     if isinstance(value, (bool, np.bool_)):
@@ -270,6 +271,8 @@ def _filled(value, fill):
         return [_filled(v, fill) for v in value]
     if isinstance(value, dict):
         return {k: _filled(v, fill) for k, v in value.items()}
+    if isinstance(value, str):  # a name-valued answer: "0" / "1" stand for "no understanding"
+        return str(fill)
     return value
 
 

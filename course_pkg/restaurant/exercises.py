@@ -430,6 +430,7 @@ NOTEBOOKS = {"restaurant": [e.id for e in EXERCISES]}
 # Grading (issue 12): the package functions behind each reference (calling them is
 # ``used_reference``) and the key-idea cases.
 from course_pkg.checker import with_grading  # noqa: E402
+from course_pkg.restaurant import dwa as _dwa  # noqa: E402
 from course_pkg.restaurant import graph as _graph  # noqa: E402
 
 EXERCISES = with_grading(EXERCISES, {
@@ -438,4 +439,8 @@ EXERCISES = with_grading(EXERCISES, {
     "restaurant.shortest_path": dict(same_step=(_graph.route,)),
     "restaurant.auction": dict(same_step=(auction,), key_cases=("not optimal", "leaves the market", "ranks",
                                                                 "more robots", "random")),
+    "restaurant.dwa_score": dict(same_step=(_dwa.dwa_evaluate, inflation_cost),
+                                 key_cases=("wall 0.6 m", "middle of the rollout", "beside the path",
+                                            "safety margin", "the floor", "random")),
+    "restaurant.action_transition": dict(same_step=(next_state,), key_cases=("→", "random")),
 })
