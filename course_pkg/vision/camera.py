@@ -177,3 +177,57 @@ def project(points_cam, K=K) -> np.ndarray:
     K = _check_K(K)
     uvw = pts @ K.T
     return uvw[:, :2] / uvw[:, 2:3]
+
+
+# --- reading depth at a pixel (§4.4: "the depth is detected from the RGB-D sensor depth frame") --
+DEPTH_METHODS = ("pixel", "median", "plane")
+
+
+def depth_at(depth_image, pixel, method: str = "plane", radius: int | None = None, K=K) -> float:
+    """Depth (m) at an image point, read three ways; NaN when the sensor gives nothing there.
+
+    * ``"pixel"``: the one pixel nearest ``pixel`` (0 = missing → NaN);
+    * ``"median"``: the median of the valid (non-zero) pixels in a (2r+1)² window, r = 3;
+    * ``"plane"``: the valid pixels of a (2r+1)² window (r = 7) deprojected, a plane fitted to them
+      by least squares (SVD; one pass dropping points > 3σ off it), and the ray through ``pixel``
+      intersected with that plane — it uses ~200 readings and the sub-pixel position.
+
+    ``depth_image``: (H, W) m, 0 where missing. ``pixel``: (u, v) px.
+    """
+    if method not in DEPTH_METHODS:
+        raise ValueError(f"method must be one of {DEPTH_METHODS}, got {method!r}")
+    D = np.asarray(depth_image)
+    if D.ndim != 2:
+        raise ValueError(f"depth_image must be (H, W), got shape {D.shape}")
+    u, v = as_float_array("pixel", pixel, (2,))
+    ui, vi = int(round(u)), int(round(v))
+    h, w = D.shape
+    if not (0 <= ui < w and 0 <= vi < h):
+        return float("nan")
+    if method == "pixel":
+        z = float(D[vi, ui])
+        return z if z > 0 else float("nan")
+    r = radius if radius is not None else (3 if method == "median" else 7)
+    v0, v1, u0, u1 = max(vi - r, 0), min(vi + r + 1, h), max(ui - r, 0), min(ui + r + 1, w)
+    win = D[v0:v1, u0:u1].astype(float)
+    valid = win > 0
+    if method == "median":
+        return float(np.median(win[valid])) if valid.any() else float("nan")
+    if valid.sum() < 12:
+        return float("nan")
+    vv, uu = np.nonzero(valid)
+    pts = deproject(np.column_stack([uu + u0, vv + v0]), win[valid], K)
+    for _ in range(2):
+        c = pts.mean(axis=0)
+        _, _, Vt = np.linalg.svd(pts - c, full_matrices=False)
+        n = Vt[-1]
+        res = (pts - c) @ n
+        keep = np.abs(res) <= 3 * max(res.std(), 1e-6)
+        if keep.all() or keep.sum() < 12:
+            break
+        pts = pts[keep]
+    ray = np.linalg.solve(_check_K(K), [u, v, 1.0])
+    denom = ray @ n
+    if abs(denom) < 1e-9:
+        return float("nan")
+    return float((c @ n) / denom)
