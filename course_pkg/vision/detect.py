@@ -128,7 +128,10 @@ def detect_bracket(image, *, n_features: int = orb.N_FEATURES, ratio: float = ma
     if problem:
         return Detection(False, problem, homography=H, details=details, **base)
 
+    # the outline grown by 10 % about its centre: a homography from few, clustered inliers can be
+    # off by several pixels at a far corner, and clearing a mark away would lose it
     outline = matching.apply_homography(H, reference_outline())
+    outline = outline.mean(axis=0) + 1.10 * (outline - outline.mean(axis=0))
     masked = mk.mask_outside(img, outline)
     hsv = mk.hsv_mask(masked)
     opened = mk.open_3x3(hsv)
@@ -139,13 +142,15 @@ def detect_bracket(image, *, n_features: int = orb.N_FEATURES, ratio: float = ma
     rim = np.vstack([matching.apply_homography(H, br.REFERENCE_MARKS_PX + d)
                      for d in ([r_ref, 0], [0, r_ref], [-r_ref, 0], [0, -r_ref])]).reshape(4, 4, 2)
     r_img = np.linalg.norm(rim - predicted[None], axis=2).mean(axis=0)
+    spacing = np.linalg.norm(predicted - np.roll(predicted, 1, axis=0), axis=1).min()
+    tolerance = np.maximum(2.0 * r_img + 3.0, 0.2 * spacing)
     corners = np.full((4, 2), np.nan)
     for i in range(4):
         if len(cents) == 0:
             break
         d = np.linalg.norm(cents - predicted[i], axis=1)
         j = int(np.argmin(d))
-        if d[j] < 2.0 * r_img[i] + 3.0 and areas[j] > 0.35 * np.pi * r_img[i] ** 2:
+        if d[j] < tolerance[i] and areas[j] > 0.35 * np.pi * r_img[i] ** 2:
             corners[i] = cents[j]
     if keep_stages:
         details.update(masked=masked, hsv=hsv, opened=opened, edges=mk.canny(opened), predicted=predicted,

@@ -67,6 +67,32 @@ def background(name: str, size=cam.IMAGE_SIZE) -> np.ndarray:
     return cv2.resize(img[..., :3], size, interpolation=cv2.INTER_AREA)
 
 
+#: The table's print: one photograph covers this many metres of table (mirrored beyond).
+TEXTURE_WIDTH_M = 0.6
+
+
+def table_texture(name: str, table_depth: np.ndarray, T_robot_camera: np.ndarray, shift_px=(0, 0)) -> np.ndarray:
+    """The table top as the camera sees it: the photograph ``name`` laid on the table in the
+    robot frame (fixed to the world, so it turns in the frame as the waist turns), mirrored beyond
+    its edges, sampled at every pixel's ray–table hit. Returns float32 (h, w, 3)."""
+    from skimage import data
+
+    if name not in BACKGROUNDS:
+        raise ValueError(f"name must be one of {BACKGROUNDS}, got {name!r}")
+    tex = getattr(data, name)()
+    if tex.ndim == 2:
+        tex = np.stack([tex] * 3, axis=-1)
+    tex = np.ascontiguousarray(tex[..., :3])
+    rays = _pixel_rays()
+    z = np.where(np.isfinite(table_depth), table_depth, 0.0)
+    P = (rays * z[..., None]) @ T_robot_camera[:3, :3].T + T_robot_camera[:3, 3]
+    ppm = tex.shape[1] / TEXTURE_WIDTH_M
+    # texture u along the robot's -y, v along -x (far side up), centred 0.5 m in front
+    map_u = (-P[..., 1] * ppm + tex.shape[1] / 2 + shift_px[0]).astype(np.float32)
+    map_v = ((0.5 - P[..., 0]) * ppm + tex.shape[0] / 2 + shift_px[1]).astype(np.float32)
+    return cv2.remap(tex, map_u, map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101).astype(np.float32)
+
+
 def _pixel_rays(size=cam.IMAGE_SIZE, K=cam.K) -> np.ndarray:
     """Camera-frame rays K⁻¹[u v 1]ᵀ (z = 1) of every pixel centre, (h, w, 3)."""
     return _pixel_rays_cached(tuple(size), tuple(np.asarray(K, float).ravel()))
@@ -140,8 +166,7 @@ def render(T_robot_bracket, waist_angle: float, rng: np.random.Generator, *, bac
 
     # the table plane z = TABLE_TOP_Z in the robot frame
     depth = _plane_depth(rays, T_cr, np.array([0.0, 0, 1]), np.array([0.0, 0, br.TABLE_TOP_Z]))
-    big = background(background_name, (w + 200, h + 200))  # a random crop: the table slides under
-    img = big[100 + bg_shift[1]:100 + bg_shift[1] + h, 100 + bg_shift[0]:100 + bg_shift[0] + w].astype(np.float32)
+    img = table_texture(background_name, depth, T_rc, bg_shift)
     marks_px = marks_robot = holding = None
 
     if T_robot_bracket is not None:
