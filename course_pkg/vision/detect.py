@@ -24,6 +24,10 @@ from course_pkg.vision import matching, orb
 #: the bracket gives 4–9 chance inliers among its ratio-test survivors).
 MIN_INLIERS = 15
 MARK_NAMES = ("top_left", "top_right", "bottom_right", "bottom_left")
+#: ORB features of the reference image: its 600 strongest. The reference is small (480 x 320) and
+#: seen square-on; its weaker corners mostly match wrongly (on 30 scenes: 2000 reference features
+#: found 87 %, 1000 and 600 found 93 %, and the brute-force matching cost falls with their number).
+REFERENCE_FEATURES = 600
 
 
 @dataclass
@@ -43,7 +47,7 @@ class Detection:
 
 
 @functools.lru_cache(maxsize=4)
-def reference_features(n_features: int = orb.N_FEATURES):
+def reference_features(n_features: int = REFERENCE_FEATURES):
     """ORB keypoints, descriptors and points ((N, 2) px) of the reference image (computed once)."""
     gray = cv2.cvtColor(br.reference_image(), cv2.COLOR_RGB2GRAY)
     kps, des = orb.detect_and_describe(gray, n_features)
@@ -110,7 +114,7 @@ def detect_bracket(image, *, n_features: int = orb.N_FEATURES, ratio: float = ma
     stages = {} if keep_stages else None
     if des is None or len(kps) < 4:
         return Detection(False, f"no features: ORB found {len(kps)} keypoints", n_keypoints=len(kps))
-    kr, dr, pr = reference_features(n_features)
+    kr, dr, pr = reference_features()
     good, pairs = matching.match_knn(dr, des, ratio)
     if len(good) < 4:
         return Detection(False, f"fewer than 4 good matches ({len(good)})", n_keypoints=len(kps), n_good=len(good))

@@ -92,7 +92,11 @@ def gradient(image) -> tuple[np.ndarray, np.ndarray]:
 
 def image_moment(image, j: int, i: int) -> float:
     """Eq. (20): m_ji = Σ_{x,y} I(x, y) x^j y^i (x = column, y = row, pixel centres at integers)."""
-    I = np.asarray(image, dtype=np.float64)
+    I = as_float_array("image", image)
+    if I.ndim != 2:
+        raise ValueError(f"image must be a 2-D (H, W) array, got shape {I.shape}")
+    if np.any(I < 0):
+        raise ValueError("image must be non-negative (intensities or a mask)")
     y, x = np.mgrid[0:I.shape[0], 0:I.shape[1]]
     return float(np.sum(I * x**j * y**i))
 
