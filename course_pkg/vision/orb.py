@@ -64,9 +64,27 @@ def fast_segment_test(gray, x: int, y: int, threshold: float = 20.0, n: int = 9)
 
 
 def _disc_offsets(radius: int = HALF_PATCH):
-    r = np.arange(-radius, radius + 1)
+    """Offsets (dx, dy) of the patch and the disc the moments sum over.
+
+    The disc is OpenCV's (``umax`` in orb.cpp): row v spans |dx| <= umax[v], umax[v] =
+    round(√(r² − v²)) for the rows near the centre and made symmetric in x and y beyond 45°. The
+    plain test dx² + dy² <= r² differs from it in 40 pixels, enough to move θ by ~1.4° (median).
+    """
+    hp = int(radius)
+    vmax = int(math.floor(hp * math.sqrt(2) / 2 + 1))
+    vmin = int(math.ceil(hp * math.sqrt(2) / 2))
+    umax = [0] * (hp + 2)
+    for v in range(vmax + 1):
+        umax[v] = int(round(math.sqrt(hp * hp - v * v)))
+    v0 = 0
+    for v in range(hp, vmin - 1, -1):
+        while umax[v0] == umax[v0 + 1]:
+            v0 += 1
+        umax[v] = v0
+        v0 += 1
+    r = np.arange(-hp, hp + 1)
     dx, dy = np.meshgrid(r, r)
-    inside = dx**2 + dy**2 <= radius**2 + 0  # OpenCV's umax table gives the same disc
+    inside = np.abs(dx) <= np.array([umax[abs(v)] for v in r])[:, None]
     return dx, dy, inside
 
 
