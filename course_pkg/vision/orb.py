@@ -117,10 +117,13 @@ def patch_at(gray, x: float, y: float, size: int = PATCH_SIZE) -> np.ndarray:
     return np.asarray(gray)[yi - h:yi + h + 1, xi - h:xi + h + 1]
 
 
-def random_test_pairs(rng: np.random.Generator, n: int = 256, half: int = 13) -> np.ndarray:
+def random_test_pairs(rng: np.random.Generator, n: int = 256, radius: float = 14.0) -> np.ndarray:
     """``n`` BRIEF test pairs (x_i, y_i) as (n, 2, 2) offsets in the patch, Gaussian σ = 31/5
-    (BRIEF's sampling G II), clipped to ±``half`` so that a steered pair stays inside the patch."""
-    return np.clip(np.round(rng.normal(0, PATCH_SIZE / 5, (n, 2, 2))), -half, half)
+    (BRIEF's sampling G II), each point pulled inside the disc of ``radius`` px so that the pair
+    stays inside the 31 x 31 patch at any steering angle."""
+    P = rng.normal(0, PATCH_SIZE / 5, (n, 2, 2))
+    norm = np.linalg.norm(P, axis=2, keepdims=True)
+    return np.where(norm > radius, P * radius / np.maximum(norm, 1e-12), P)
 
 
 def steer(pairs, theta: float) -> np.ndarray:
