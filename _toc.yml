@@ -41,6 +41,16 @@ parts:
           - file: book/fuzzy/experiments
           - file: book/fuzzy/results
           - file: book/fuzzy/exercises
+      - file: book/vision/index
+        sections:
+          - file: book/vision/orb
+          - file: book/vision/matching
+          - file: book/vision/marks
+          - file: book/vision/camera
+          - file: book/vision/sweep
+          - file: book/vision/pickup
+          - file: book/vision/results
+          - file: book/vision/exercises
       - file: book/shaping/index
         sections:
           - file: book/shaping/model

@@ -117,16 +117,25 @@ def perception_rows(evaluated: list[dict], empty: list[dict], sweeps: list) -> l
     ]
 
 
-def reproduce(quick: bool = False) -> list[report.ReproRow]:
-    """Every row (module docstring); ``quick``: fewer scenes and sweeps."""
+def run(quick: bool = False) -> dict:
+    """Every row, with what they were computed from: ``{"rows", "scenes", "empty", "sweeps"}``
+    (the evaluated scenes of :func:`evaluate`, the sweeps of :func:`run_sweeps`)."""
     n, n_empty, n_sweeps = (N_SCENES_QUICK, N_EMPTY_QUICK, N_SWEEPS_QUICK) if quick else (N_SCENES, N_EMPTY, N_SWEEPS)
     evaluated = evaluate(scenes.make_scenes(n, SEED_SCENES))
     empty = evaluate(scenes.make_scenes(n_empty, SEED_EMPTY, with_bracket=False))
-    rows = perception_rows(evaluated, empty, run_sweeps(n_sweeps))
+    sweeps = run_sweeps(n_sweeps)
+    rows = perception_rows(evaluated, empty, sweeps)
     try:
         from course_pkg.vision import pickup
     except ImportError:  # the arms' module is not in this tree
-        return rows
-    CRITERIA.update(pickup.ARM_CRITERIA)
-    WRONG.update(pickup.ARM_WRONG)
-    return rows + pickup.arm_rows(arm_scenes(evaluated), quick)
+        pickup = None
+    if pickup is not None:
+        CRITERIA.update(pickup.ARM_CRITERIA)
+        WRONG.update(pickup.ARM_WRONG)
+        rows += pickup.arm_rows(arm_scenes(evaluated), quick)
+    return dict(rows=rows, scenes=evaluated, empty=empty, sweeps=sweeps)
+
+
+def reproduce(quick: bool = False) -> list[report.ReproRow]:
+    """Every row (module docstring); ``quick``: fewer scenes and sweeps."""
+    return run(quick)["rows"]
