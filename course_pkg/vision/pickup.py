@@ -136,7 +136,8 @@ class PickupResult:
     ``detected``: marks were given and fit the bracket; ``reason``: why not (empty when detected).
     ``lifted``: the bracket rose ≥ LIFT_FRACTION·LIFT_HEIGHT and tilts ≤ LIFT_TILT_MAX_DEG.
     ``grasped``: both pads of both grippers touched the bracket after closing.
-    ``gripper_error_mm``: (2,) |TCP − true holding point| at the end of the descent (left, right).
+    ``gripper_error_mm``: (2,) |TCP − true holding point| at the end of the descent (left, right;
+    the truth where the bracket lay before the arms moved).
     ``ik_position_error_mm``: the largest IK position error of all the solves (mm).
     ``line_deviation_mm``: the TCPs' largest distance from the straight descent and lift lines (mm).
     ``bracket_rise_m``, ``bracket_tilt_deg``: at the end. ``targets``: (2, 3) holding points used
@@ -269,13 +270,14 @@ def _fingers_touching(world, skel, bracket_body) -> dict:
 
 
 def pick_up(T_robot_bracket, marks_robot, waist_angle: float = 0.0, *, mass: float = br.MASS,
-            record: bool = True) -> PickupResult:
+            weld: bool = True, record: bool = True) -> PickupResult:
     """Simulate the pick-up of the bracket lying at ``T_robot_bracket`` from the detected marks.
 
     ``T_robot_bracket``: (4, 4) the bracket's true pose in the robot frame (places the body).
     ``marks_robot``: (4, 3) detected mark centres in the robot frame (m), order TL, TR, BR, BL, or
     None when detection failed — then the arms do not move (a short hold is simulated and recorded).
-    ``waist_angle``: rad, where the waist stopped. ``mass``: the bracket's (kg).
+    ``waist_angle``: rad, where the waist stopped. ``mass``: the bracket's (kg). ``weld``: make the
+    weld at grasp time (False: the contact grip alone holds the bracket). ``record``: keep frames.
     Returns a :class:`PickupResult`.
     """
     import dartpy as dart
@@ -369,16 +371,17 @@ def pick_up(T_robot_bracket, marks_robot, waist_angle: float = 0.0, *, mass: flo
         q_pre, q_grasp, q_top = wp["approach"][-1], wp["descend"][-1], wp["lift"][-1]
         run("approach", DURATIONS["approach"], lambda s: q_home + _smoothstep(s) * (q_pre - q_home), 0.0)
         dev = run("descend", DURATIONS["descend"], lambda s: _interp(wp["descend"], _smoothstep(s)), 0.0)
-        truth = br.transform_points(bracket_pose(bracket), br.HOLDING_POINTS_BRACKET)
-        truth = assign_to_arms(truth, waist_angle)
+        # against where the holding points were before the arms moved (a finger that lands on a tab
+        # pushes the bracket: the error is the perception's plus the IK's, not the push's)
+        truth = assign_to_arms(br.transform_points(T_true, br.HOLDING_POINTS_BRACKET), waist_angle)
         out.gripper_error_mm = np.array([1000 * np.linalg.norm(robot.tcp_pose(skel, s)[:3, 3] - truth[i])
                                          for i, s in enumerate(robot.SIDES)])
         run("close", DURATIONS["close"], lambda s: q_grasp, -CLOSE_SPEED)
         touching = _fingers_touching(world, skel, bracket.getBodyNode(0))
         out.grasped = all(touching.values())
-        if out.grasped:
-            weld = dart.constraint.WeldJointConstraint(skel.getBodyNode("left_hand"), bracket.getBodyNode(0))
-            world.getConstraintSolver().addConstraint(weld)
+        if out.grasped and weld:
+            weld_c = dart.constraint.WeldJointConstraint(skel.getBodyNode("left_hand"), bracket.getBodyNode(0))
+            world.getConstraintSolver().addConstraint(weld_c)
         dev = max(dev, run("lift", DURATIONS["lift"], lambda s: _interp(wp["lift"], _smoothstep(s)), -CLOSE_SPEED))
         run("hold", DURATIONS["hold"], lambda s: q_top, -CLOSE_SPEED)
         rec("hold", force=True)
