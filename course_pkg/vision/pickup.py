@@ -96,19 +96,20 @@ def bracket_skeleton(mass: float = br.MASS):
 
 
 def table_skeleton(top_z: float = br.TABLE_TOP_Z):
-    """A fixed table (1.0 × 0.9 × 0.04 m box) whose top is at ``top_z`` (m, robot frame)."""
+    """A fixed table (0.6 × 1.0 × 0.04 m box, its front edge 0.30 m ahead of the waist axis: the
+    elbows pass in front of it) whose top is at ``top_z`` (m, robot frame)."""
     import dartpy as dart
 
     skel = dart.dynamics.Skeleton("table")
     joint, body = skel.createWeldJointAndBodyNodePair()
     body.setName("table")
-    size = np.array([0.6, 0.9, 0.04])
+    size = np.array([0.6, 1.0, 0.04])
     node = body.createShapeNode(dart.dynamics.BoxShape(size))
     node.createVisualAspect().setRGBA(np.array([0.55, 0.42, 0.3, 1.0]))
     node.createCollisionAspect()
     node.createDynamicsAspect().setFrictionCoeff(FRICTION)
     T = dart.math.Isometry3()
-    T.set_translation(np.array([0.55, 0.0, top_z - size[2] / 2]))
+    T.set_translation(np.array([0.60, 0.0, top_z - size[2] / 2]))
     joint.setTransformFromParentBodyNode(T)
     return skel
 

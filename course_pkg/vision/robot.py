@@ -48,18 +48,18 @@ FINGER_JOINTS = ("finger_a", "finger_b")
 
 #: Every arm dimension (m, kg) with where it comes from. The paper prints none of them.
 DIMENSIONS = {
-    "shoulder_half_span": (0.20, "assumed: shoulders 0.40 m apart, about a person's"),
-    "upper_arm": (0.30, "assumed: shoulder to elbow"),
-    "forearm": (0.30, "assumed: elbow to wrist; with the upper arm, long enough to reach every tab of the scenes (bracket +-6 cm, +-20 deg round the nominal)"),
-    "palm_depth": (0.075, "assumed: wrist centre to the base of the fingers"),
+    "shoulder_half_span": (0.20, "assumed: shoulders 0.40 m apart"),
+    "upper_arm": (0.30, "assumed: long enough for every tab of the scenes"),
+    "forearm": (0.30, "assumed: long enough for every tab of the scenes"),
+    "palm_depth": (0.075, "assumed: wrist centre to the finger base"),
     "finger_length": (0.045, "assumed"),
-    "tcp_above_fingertip": (0.010, "assumed: the holding point 10 mm above the fingertips"),
+    "tcp_above_fingertip": (0.010, "assumed: the holding point above the fingertips"),
     "finger_thickness": (0.008, "assumed"),
     "finger_width": (0.020, "assumed: narrower than the bracket's 30 mm tab"),
-    "finger_travel": (0.030, "assumed: each finger opens 0-30 mm from the centre plane"),
+    "finger_travel": (0.030, "assumed: 0-30 mm from the centre plane"),
     "finger_force_limit_N": (20.0, "assumed: a small servo gripper"),
     "torso_width": (0.28, "assumed"),
-    "pedestal_height": (0.75, "assumed: the waist stands on a pedestal, table top 0.20 m below the shoulders"),
+    "pedestal_height": (0.75, "assumed: a pedestal under the waist"),
 }
 MASSES = {"torso": 6.0, "upper_arm": 0.7, "forearm": 0.5, "hand": 0.35, "finger": 0.03,
           "small": 0.2, "camera": 0.072}
@@ -262,9 +262,9 @@ def dimensions_json() -> str:
             "arms": "two 7-DOF arms with grippers, a waist motor (section II, Fig. 2-3)",
         },
         "assumed": {
-            "LH1_m": [camera.LH1, "assumed by course_pkg.vision.camera: the paper names LH1 but gives no value"],
-            "LH2_m": [camera.LH2, "assumed by course_pkg.vision.camera"],
-            "LH3_m": [camera.LH3, "assumed by course_pkg.vision.camera"],
+            "LH1_m": [camera.LH1, "assumed in course_pkg.vision.camera"],
+            "LH2_m": [camera.LH2, "assumed in course_pkg.vision.camera"],
+            "LH3_m": [camera.LH3, "assumed in course_pkg.vision.camera"],
             **{f"{k}_m" if not k.endswith("_N") else k: [v, why] for k, (v, why) in DIMENSIONS.items()},
             "arm_joint_order": [list(ARM_JOINTS), "assumed: pitch-roll-yaw shoulder, elbow pitch, "
                                 "yaw-pitch-roll wrist (an anthropomorphic 7-DOF arm)"],
