@@ -107,3 +107,26 @@ def test_bad_input():
         pickup.arm_rows([])
     with pytest.raises(ValueError, match="scenes"):
         pickup.arm_rows([dict(T_robot_bracket=T, detected_marks_robot=None)])
+
+
+def test_frustum_corners_lie_on_the_table_and_project_to_the_image_corners():
+    from course_pkg.vision import camera, view
+
+    for waist in (0.0, 0.5):
+        o, corners = view.frustum_corners(waist)
+        np.testing.assert_allclose(corners[:, 2], br.TABLE_TOP_Z, atol=1e-12)
+        np.testing.assert_allclose(o, camera.camera_pose(waist)[:3, 3])
+        px = camera.project(camera.robot_to_camera(corners, waist))
+        w, h = camera.IMAGE_SIZE
+        np.testing.assert_allclose(px, [[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5]], atol=1e-9)
+
+
+def test_view_draws_the_animated_pick_up(nominal):
+    from course_pkg.vision import view
+
+    T, r = nominal
+    scene = view.pickup_scene(r, _marks(T), max_frames=20)
+    html = scene.html(400)
+    assert "iframe" in html and len(scene._window.commands) > 20
+    with pytest.raises(ValueError, match="result"):
+        view.pickup_scene(pickup.PickupResult(detected=False, reason="x"))
