@@ -45,11 +45,17 @@ def dls_step(J, error, damping: float) -> np.ndarray:
         raise ValueError(f"J must be a non-empty 2-D matrix, got shape {J.shape}")
     e = as_float_array("error", error, (J.shape[0],))
     lam = non_negative("damping", damping)
-    A = J @ J.T + lam * lam * np.eye(J.shape[0])
     try:
-        return J.T @ np.linalg.solve(A, e)
+        return _dls(J, e, lam)
     except np.linalg.LinAlgError:
         raise ValueError("damping must be > 0 when J is rank-deficient (J Jᵀ is singular)") from None
+
+
+def _dls(J: np.ndarray, e: np.ndarray, lam: float) -> np.ndarray:
+    """:func:`dls_step` without the argument checks (the solver's inner loop)."""
+    A = J @ J.T
+    A[np.diag_indices_from(A)] += lam * lam
+    return J.T @ np.linalg.solve(A, e)
 
 
 def dls_step_lstsq(J, error, damping: float) -> np.ndarray:
@@ -118,12 +124,24 @@ def jacobian(skeleton, body_name: str, dofs) -> np.ndarray:
     body = skeleton.getBodyNode(body_name)
     if body is None:
         raise ValueError(f"body_name {body_name!r} is not a body of {skeleton.getName()}")
-    J_dep = np.asarray(body.getWorldJacobian(np.zeros(3)))
+    return _jacobian(body, _columns(body, dofs))
+
+
+def _columns(body, dofs) -> list:
+    """For each DOF in ``dofs``: its column in the body's dependent Jacobian, or None."""
     dep = [body.getDependentGenCoordIndex(i) for i in range(body.getNumDependentGenCoords())]
-    J = np.zeros((6, len(dofs)))
-    for col, dof in enumerate(dofs):
-        if dof in dep:  # a DOF the body does not depend on has a zero column
-            J[:, col] = J_dep[:, dep.index(dof)]
+    return [dep.index(d) if d in dep else None for d in dofs]
+
+
+_ORIGIN = np.zeros(3)
+
+
+def _jacobian(body, columns) -> np.ndarray:
+    J_dep = np.asarray(body.getWorldJacobian(_ORIGIN))
+    J = np.zeros((6, len(columns)))
+    for col, c in enumerate(columns):
+        if c is not None:  # a DOF the body does not depend on has a zero column
+            J[:, col] = J_dep[:, c]
     return J
 
 
@@ -158,6 +176,7 @@ def solve(skeleton, body_name: str, T_target, dofs, *, q0=None, damping: float =
     if body is None:
         raise ValueError(f"body_name {body_name!r} is not a body of {skeleton.getName()}")
     rows = slice(0, 6) if orientation else slice(3, 6)
+    columns = _columns(body, dofs)
 
     skeleton.setPositions(q)
     it = 0
@@ -173,8 +192,8 @@ def solve(skeleton, body_name: str, T_target, dofs, *, q0=None, damping: float =
         norm = np.linalg.norm(e)
         if norm > MAX_STEP:
             e = e * (MAX_STEP / norm)
-        J = jacobian(skeleton, body_name, dofs)[rows]
-        q[dofs] = np.clip(q[dofs] + dls_step(J, e, damping), lower, upper)
+        J = _jacobian(body, columns)[rows]
+        q[dofs] = np.clip(q[dofs] + _dls(J, e, damping), lower, upper)
         skeleton.setPositions(q)
         it += 1
 
