@@ -130,3 +130,17 @@ def test_view_draws_the_animated_pick_up(nominal):
     assert "iframe" in html and len(scene._window.commands) > 20
     with pytest.raises(ValueError, match="result"):
         view.pickup_scene(pickup.PickupResult(detected=False, reason="x"))
+
+
+def test_the_wrong_implementations_of_arm_wrong_give_what_they_say(monkeypatch):
+    # ARM_WRONG's descriptions, run: holding points at the top surface (no z_offset) put the
+    # grippers 15 mm low; holding points at the bottom marks lift nothing
+    T = br.bracket_pose(*br.NOMINAL_POSITION, br.NOMINAL_YAW)
+    right = br.holding_points_from_marks
+    monkeypatch.setattr(pickup.br, "holding_points_from_marks", lambda m: right(m) - [0, 0, 0.015])
+    low = pickup.pick_up(T, _marks(T), record=False)
+    assert np.max(low.gripper_error_mm) == pytest.approx(pickup.ARM_WRONG["pickup.gripper_error_mm_max"][0], abs=0.5)
+    assert not low.lifted
+    monkeypatch.setattr(pickup.br, "holding_points_from_marks", lambda m: np.asarray(m)[[3, 2]])
+    at_marks = pickup.pick_up(T, _marks(T), record=False)
+    assert not at_marks.grasped and not at_marks.lifted
