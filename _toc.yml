@@ -48,6 +48,7 @@ parts:
           - file: book/vision/marks
           - file: book/vision/camera
           - file: book/vision/sweep
+          - file: book/vision/robot
           - file: book/vision/pickup
           - file: book/vision/results
           - file: book/vision/exercises

@@ -287,7 +287,7 @@ def test_depth_methods_and_missing_depth(scene):
         camera.depth_at(scene.depth, (1, 1), "mean")
 
 
-def test_locate_holding_points(scene):
+def test_locate_holding_points(scene):  # the default: the face plane
     loc = detect.locate_bracket(detect.detect_bracket(scene.image), scene.depth, 0.0)
     assert loc.found
     assert np.max(np.linalg.norm(loc.holding_robot - scene.holding_robot, axis=1)) < 0.003
@@ -330,3 +330,43 @@ def test_perception_rows_have_the_fixed_ids():
                                     "detect.corner_error_px_p95", "pose.holding_point_error_mm_p95",
                                     "sweep.stop_angle_error_deg_max"]
     assert all(r.kind == "check" and r.id in reproduce.CRITERIA for r in rows)
+
+
+def test_inverse_depth_plane_fit_is_unbiased():
+    """A tilted plane seen at 0.7 m with 1 % depth noise along the rays: the 1/z fit recovers
+    the depth at the patch's corners to a fraction of a mm on average over seeds; the orthogonal
+    (SVD) fit of the deprojected points is tilted by the ray-direction noise (the independent
+    truth: the plane itself)."""
+    n = np.array([0.0, -0.766, -0.643])  # the table's normal seen from the head camera
+    d = -0.7 * 0.643
+    u, v = np.meshgrid(np.arange(200, 440, 2.0), np.arange(180, 300, 2.0))
+    uv = np.column_stack([u.ravel(), v.ravel()])
+    rays = np.column_stack([uv, np.ones(len(uv))]) @ np.linalg.inv(camera.K).T
+    z = d / (rays @ n)
+    corners = np.array([[200.0, 180.0], [440.0, 300.0]])
+    cr = np.column_stack([corners, np.ones(2)]) @ np.linalg.inv(camera.K).T
+    z_c = d / (cr @ n)
+    ours, svd = [], []
+    for seed in range(5):
+        zn = z * (1 + 0.01 * np.random.default_rng(seed).standard_normal(len(z)))
+        coef = camera.fit_inverse_depth_plane(uv, zn)
+        ours.append(1 / (np.column_stack([corners, np.ones(2)]) @ coef) - z_c)
+        P = camera.deproject(uv, zn)
+        c = P.mean(axis=0)
+        nn = np.linalg.svd(P - c)[2][-1]
+        svd.append((c @ nn) / (cr @ nn) - z_c)
+    assert np.max(np.abs(np.mean(ours, axis=0))) < 0.0003
+    assert np.max(np.abs(np.mean(svd, axis=0))) > 3 * np.max(np.abs(np.mean(ours, axis=0)))
+
+
+def test_face_plane_locates_best():
+    errs = {m: [] for m in detect.LOCATE_METHODS}
+    for i in range(3):
+        s = scenes.make_scene(np.random.default_rng([10, i]))
+        det = detect.detect_bracket(s.image)
+        for m in errs:
+            loc = detect.locate_bracket(det, s.depth, 0.0, m)
+            errs[m].append(np.linalg.norm(loc.holding_robot - s.holding_robot, axis=1).max())
+    assert np.mean(errs["face"]) < np.mean(errs["pixel"]) / 3
+    with pytest.raises(ValueError, match="method"):
+        detect.locate_bracket(det, s.depth, 0.0, "mean")

@@ -188,9 +188,8 @@ def depth_at(depth_image, pixel, method: str = "plane", radius: int | None = Non
 
     * ``"pixel"``: the one pixel nearest ``pixel`` (0 = missing → NaN);
     * ``"median"``: the median of the valid (non-zero) pixels in a (2r+1)² window, r = 3;
-    * ``"plane"``: the valid pixels of a (2r+1)² window (r = 7) deprojected, a plane fitted to them
-      by least squares (SVD; one pass dropping points > 3σ off it), and the ray through ``pixel``
-      intersected with that plane — it uses ~200 readings and the sub-pixel position.
+    * ``"plane"``: a plane fitted to the valid pixels of a (2r+1)² window (r = 7) by
+      :func:`fit_inverse_depth_plane`, read at the sub-pixel ``pixel`` — ~200 readings.
 
     ``depth_image``: (H, W) m, 0 where missing. ``pixel``: (u, v) px.
     """
@@ -216,18 +215,53 @@ def depth_at(depth_image, pixel, method: str = "plane", radius: int | None = Non
     if valid.sum() < 12:
         return float("nan")
     vv, uu = np.nonzero(valid)
-    pts = deproject(np.column_stack([uu + u0, vv + v0]), win[valid], K)
+    coef = fit_inverse_depth_plane(np.column_stack([uu + u0, vv + v0]), win[valid])
+    inv = float(coef @ [u, v, 1.0])
+    return 1.0 / inv if inv > 0 else float("nan")
+
+
+def fit_inverse_depth_plane(pixels, depth_m) -> np.ndarray:
+    """A plane seen by the camera, fitted to depth readings: coefficients (a, b, c) with
+    1/z = a u + b v + c, (3,).
+
+    For a plane n·X = d and X = z K⁻¹[u v 1]ᵀ, 1/z = n·K⁻¹[u v 1]ᵀ / d is linear in (u, v): an
+    ordinary least-squares fit whose only noisy variable is the measured one. (An orthogonal,
+    SVD fit of the deprojected points is biased here: the D435's noise runs along the viewing
+    rays, 50° off the table's normal, and tilts the fitted plane by ~2 mm over the bracket.)
+    One pass drops readings more than 3σ off. ``pixels`` (N, 2), ``depth_m`` (N,) > 0.
+    """
+    uv = as_float_array("pixels", pixels, (None, 2))
+    z = as_float_array("depth_m", depth_m, (len(uv),))
+    if len(uv) < 3 or np.any(z <= 0):
+        raise ValueError("depth_m must hold at least 3 positive readings")
+    A = np.column_stack([uv, np.ones(len(uv))])
+    y = 1.0 / z
+    keep = np.ones(len(y), bool)
     for _ in range(2):
-        c = pts.mean(axis=0)
-        _, _, Vt = np.linalg.svd(pts - c, full_matrices=False)
-        n = Vt[-1]
-        res = (pts - c) @ n
-        keep = np.abs(res) <= 3 * max(res.std(), 1e-6)
-        if keep.all() or keep.sum() < 12:
+        coef = np.linalg.lstsq(A[keep], y[keep], rcond=None)[0]
+        res = y - A @ coef
+        new = np.abs(res) <= 3 * max(res[keep].std(), 1e-12)
+        if new.sum() < 3 or np.array_equal(new, keep):
             break
-        pts = pts[keep]
-    ray = np.linalg.solve(_check_K(K), [u, v, 1.0])
-    denom = ray @ n
-    if abs(denom) < 1e-9:
-        return float("nan")
-    return float((c @ n) / denom)
+        keep = new
+    return coef
+
+
+def face_plane_depths(depth_image, corners_px, shrink: float = 0.85, min_points: int = 50) -> np.ndarray:
+    """Depth (m) at each corner from ONE plane (:func:`fit_inverse_depth_plane`) fitted to every
+    valid depth pixel inside the quadrilateral of the corners, shrunk by ``shrink`` about its
+    centre (off the edges): the bracket's face between its marks is flat, so thousands of readings
+    fix it. ``corners_px`` (N, 2). All NaN when fewer than ``min_points`` pixels there have depth."""
+    import cv2
+
+    D = np.asarray(depth_image)
+    quad = as_float_array("corners_px", corners_px, (None, 2))
+    poly = quad.mean(axis=0) + shrink * (quad - quad.mean(axis=0))
+    inside = np.zeros(D.shape, np.uint8)
+    cv2.fillConvexPoly(inside, np.round(poly * 16).astype(np.int32), 1, cv2.LINE_8, 4)
+    vv, uu = np.nonzero((inside > 0) & (D > 0))
+    if len(vv) < min_points:
+        return np.full(len(quad), np.nan)
+    coef = fit_inverse_depth_plane(np.column_stack([uu, vv]), D[vv, uu])
+    inv = np.column_stack([quad, np.ones(len(quad))]) @ coef
+    return np.where(inv > 0, 1.0 / np.where(inv > 0, inv, 1.0), np.nan)

@@ -176,17 +176,31 @@ class Location:
     depths: np.ndarray | None = None
 
 
-def locate_bracket(detection: Detection, depth_image, waist_angle: float, method: str = "plane") -> Location:
+#: How :func:`locate_bracket` reads depth: the three per-mark ways of
+#: :func:`course_pkg.vision.camera.depth_at`, or ``"face"`` — one plane through the whole face.
+LOCATE_METHODS = cam.DEPTH_METHODS + ("face",)
+
+
+def locate_bracket(detection: Detection, depth_image, waist_angle: float, method: str = "face") -> Location:
     """§4.4: each mark's centroid and its depth → camera frame (deprojection) → robot frame
     (eq. 23 with the Table I chain) → the holding points (the bracket fitted to the four marks).
 
-    ``depth_image``: (H, W) m, 0 where missing; ``method``: how depth is read
-    (:func:`course_pkg.vision.camera.depth_at`). Not found when the detection was not, when a mark
-    has no depth, or when the four points do not fit the bracket's mark layout.
+    ``depth_image``: (H, W) m, 0 where missing; ``method``: how depth is read — ``"face"`` (the
+    default): one plane fitted to every reading on the face between the marks
+    (:func:`course_pkg.vision.camera.face_plane_depths`), read at the four centroids, provided each
+    mark has a reading in its 7 x 7 window; or per mark, ``"pixel"``, ``"median"``, ``"plane"``
+    (:func:`course_pkg.vision.camera.depth_at`). Not found when the detection was not, when a
+    mark has no depth, or when the four points do not fit the bracket's mark layout.
     """
+    if method not in LOCATE_METHODS:
+        raise ValueError(f"method must be one of {LOCATE_METHODS}, got {method!r}")
     if not detection.found:
         return Location(False, detection.reason)
-    z = np.array([cam.depth_at(depth_image, c, method) for c in detection.corners_px])
+    if method == "face":
+        seen = np.array([cam.depth_at(depth_image, c, "median") for c in detection.corners_px])
+        z = np.where(np.isfinite(seen), cam.face_plane_depths(depth_image, detection.corners_px), np.nan)
+    else:
+        z = np.array([cam.depth_at(depth_image, c, method) for c in detection.corners_px])
     if np.any(~np.isfinite(z)):
         names = [MARK_NAMES[i] for i in np.nonzero(~np.isfinite(z))[0]]
         return Location(False, "missing depth at mark: " + ", ".join(names), depths=z)

@@ -12,7 +12,7 @@ each with its own background photograph, light, blur, noise and JPEG quality; 10
 * ``detect.corner_error_px_p95`` — the 95th percentile of |centroid − true mark centre| over the
   found scenes' marks; ≤ 1 px.
 * ``pose.holding_point_error_mm_p95`` — the 95th percentile of |holding point − truth| (robot frame,
-  depth read by the plane fit) over the located scenes; ≤ 3 mm.
+  depth from one plane fitted to the bracket's face) over the located scenes; ≤ 3 mm.
 * ``sweep.stop_angle_error_deg_max`` — the largest |stop angle − true stop angle| of the sweeps; ≤ 0.5°.
 * ``ik.*``, ``pickup.*`` — the arms (:mod:`course_pkg.vision.pickup`) on the located scenes.
 """
@@ -52,7 +52,7 @@ WRONG = {
 }
 
 
-def evaluate(scene_list, method: str = "plane") -> list[dict]:
+def evaluate(scene_list, method: str = "face") -> list[dict]:
     """Detection and location on each scene: one dict per scene (truth, what was found, errors)."""
     out = []
     for s in progress(scene_list, desc="detect", unit="scene"):
@@ -110,7 +110,7 @@ def perception_rows(evaluated: list[dict], empty: list[dict], sweeps: list) -> l
                         "fraction", None, fp, c["detect.false_positive_rate"]),
         report.make_row("detect.corner_error_px_p95", "check", "mark centroid error, 95th percentile",
                         "px", None, float(np.percentile(corner, 95)), c["detect.corner_error_px_p95"]),
-        report.make_row("pose.holding_point_error_mm_p95", "check", "holding point error (plane-fit depth), p95",
+        report.make_row("pose.holding_point_error_mm_p95", "check", "holding point error (face-plane depth), p95",
                         "mm", None, float(np.percentile(hold, 95)), c["pose.holding_point_error_mm_p95"]),
         report.make_row("sweep.stop_angle_error_deg_max", "check", f"waist stop angle error, worst of {len(sweeps)}",
                         "deg", None, stop, c["sweep.stop_angle_error_deg_max"]),

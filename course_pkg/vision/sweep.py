@@ -75,7 +75,7 @@ def sweep_pose(rng: np.random.Generator, azimuth: float) -> np.ndarray:
 
 
 def run_sweep(T_robot_bracket, rng: np.random.Generator, start_angle: float = 0.0, max_frames: int = 40,
-              conditions: dict | None = None, keep_frames: bool = False, method: str = "plane") -> SweepResult:
+              conditions: dict | None = None, keep_frames: bool = False, method: str = "face") -> SweepResult:
     """Turn the waist from ``start_angle`` (rad) until the bottom marks line up (see module doc).
 
     Every frame is rendered afresh at the current waist angle (same table, light and bracket,
