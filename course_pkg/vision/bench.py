@@ -5,7 +5,8 @@
   RANSAC homography, and the marks (mask, HSV, opening, Canny, moments). Peer: the same
   detect–describe–match–RANSAC with scikit-image (``feature.ORB`` with 2000 keypoints,
   ``feature.match_descriptors`` with the 0.8 ratio, ``measure.ransac`` of a
-  ``ProjectiveTransform``), the reference's features computed beforehand for both. The peer does
+  ``ProjectiveTransform``), the reference's features computed beforehand for both (ours: its 600 strongest, the peer: 2000,
+  which its ORB needs). The peer does
   less (no marks); both homographies are checked to agree on the frame before timing.
   ``n`` = 1 frame. Goals (the issue): ≥ 30 frames/s, ≥ 10x faster than the peer.
 * ``ik.solve`` — one damped-least-squares solve of the left arm from its home pose to the nominal
@@ -30,7 +31,9 @@ def skimage_pipeline(n_keypoints: int = 2000):
     from skimage.measure import ransac
     from skimage.transform import ProjectiveTransform
 
-    ref = ORB(n_keypoints=detect.REFERENCE_FEATURES)  # as ours: the reference's strongest
+    # scikit-image's ORB (Harris-ranked, its own pyramid) needs its reference's 2000 keypoints to
+    # find the bracket; 600 leave a handful of ratio-test matches
+    ref = ORB(n_keypoints=n_keypoints)
     ref.detect_and_extract(rgb2gray(br.reference_image()))
     ref_xy = ref.keypoints[:, ::-1]  # scikit-image keypoints are (row, col)
 
@@ -40,6 +43,8 @@ def skimage_pipeline(n_keypoints: int = 2000):
         pairs = match_descriptors(ref.descriptors, orb.descriptors, metric="hamming", max_ratio=0.8,
                                   cross_check=False)
         src, dst = ref_xy[pairs[:, 0]], orb.keypoints[pairs[:, 1], ::-1]
+        if len(src) < 4:
+            return None, 0
         model, inliers = ransac((src, dst), ProjectiveTransform, min_samples=4, residual_threshold=4.0,
                                 max_trials=2000, rng=0)
         return (None, 0) if model is None else (model.params, int(inliers.sum()))
