@@ -370,3 +370,15 @@ def test_face_plane_locates_best():
     assert np.mean(errs["face"]) < np.mean(errs["pixel"]) / 3
     with pytest.raises(ValueError, match="method"):
         detect.locate_bracket(det, s.depth, 0.0, "mean")
+
+
+def test_a_blue_disc_beside_a_hidden_mark_is_not_taken_for_it():
+    """A mark covered and a blue disc of the same size 30 px from it: the disc is the nearest
+    blob, but the homography of the four 'marks' disagrees with the ORB matches."""
+    s = scenes.render(br.bracket_pose(0.5, 0.0, br.NOMINAL_YAW), 0.0, np.random.default_rng(5),
+                      hidden_mark=2, background_name="brick")
+    img = s.image.copy()
+    u, v = s.marks_px[2]
+    cv2.circle(img, (int(u - 30), int(v - 12)), 7, br.MARK_RGB, -1, cv2.LINE_AA)
+    det = detect.detect_bracket(img)
+    assert not det.found and det.reason.startswith("marks out of place"), det.reason

@@ -23,6 +23,10 @@ from course_pkg.vision import matching, orb
 #: A homography RANSAC supports with fewer inliers than this is taken for chance (a frame without
 #: the bracket gives 4–9 chance inliers among its ratio-test survivors).
 MIN_INLIERS = 15
+#: The homography of the four found marks must send 90 % of RANSAC's inliers within this (px) of
+#: their matches: four blue blobs in the right places, not four blue things near them (found
+#: brackets: 1.6–3.2 px; a blue disc 32 px from a covered mark: 20 px).
+MARKS_AGREE_PX = 6.0
 MARK_NAMES = ("top_left", "top_right", "bottom_right", "bottom_left")
 #: ORB features of the reference image: its 600 strongest. The reference is small (480 x 320) and
 #: seen square-on; its weaker corners mostly match wrongly (on 30 scenes: 2000 reference features
@@ -146,22 +150,35 @@ def detect_bracket(image, *, n_features: int = orb.N_FEATURES, ratio: float = ma
     rim = np.vstack([matching.apply_homography(H, br.REFERENCE_MARKS_PX + d)
                      for d in ([r_ref, 0], [0, r_ref], [-r_ref, 0], [0, -r_ref])]).reshape(4, 4, 2)
     r_img = np.linalg.norm(rim - predicted[None], axis=2).mean(axis=0)
+    # each mark takes a blob of at least a third of its expected area, by the least total distance
+    # to where H predicts the marks (Hungarian), within 60 % of the marks' spacing: an H from a few
+    # clustered inliers can be tens of pixels off at a far corner, the marks themselves are not
     spacing = np.linalg.norm(predicted - np.roll(predicted, 1, axis=0), axis=1).min()
-    tolerance = np.maximum(2.0 * r_img + 3.0, 0.2 * spacing)
     corners = np.full((4, 2), np.nan)
-    for i in range(4):
-        if len(cents) == 0:
-            break
-        d = np.linalg.norm(cents - predicted[i], axis=1)
-        j = int(np.argmin(d))
-        if d[j] < tolerance[i] and areas[j] > 0.35 * np.pi * r_img[i] ** 2:
-            corners[i] = cents[j]
+    big = areas > 0.35 * np.pi * r_img.min() ** 2
+    cand = cents[big]
+    if len(cand):
+        from scipy.optimize import linear_sum_assignment
+
+        cost = np.linalg.norm(predicted[:, None] - cand[None], axis=2)
+        for i, j in zip(*linear_sum_assignment(cost)):
+            if cost[i, j] < 0.6 * spacing:
+                corners[i] = cand[j]
     if keep_stages:
         details.update(masked=masked, hsv=hsv, opened=opened, edges=mk.canny(opened), predicted=predicted,
                        blob_centroids=cents)
     missing = [MARK_NAMES[i] for i in range(4) if np.isnan(corners[i, 0])]
     if missing:
         return Detection(False, "mark hidden: " + ", ".join(missing), homography=H, details=details, **base)
+    # the four marks fix a homography of their own; RANSAC's inliers must agree with it
+    H_marks = cv2.getPerspectiveTransform(br.REFERENCE_MARKS_PX.astype(np.float32), corners.astype(np.float32))
+    if _homography_problem(H_marks, img.shape):
+        return Detection(False, "marks out of place: " + _homography_problem(H_marks, img.shape),
+                         homography=H, details=details, **base)
+    gap = np.percentile(np.linalg.norm(matching.apply_homography(H_marks, src[inliers]) - dst[inliers], axis=1), 90)
+    if gap > MARKS_AGREE_PX:
+        return Detection(False, f"marks out of place: the matches disagree with them (90th percentile {gap:.1f} px)",
+                         homography=H, details=details, **base)
     return Detection(True, "", corners_px=corners, homography=H, details=details, **base)
 
 
