@@ -177,7 +177,8 @@ def detect_bracket(image, *, n_features: int = orb.N_FEATURES, ratio: float = ma
                          homography=H, details=details, **base)
     gap = np.percentile(np.linalg.norm(matching.apply_homography(H_marks, src[inliers]) - dst[inliers], axis=1), 90)
     if gap > MARKS_AGREE_PX:
-        return Detection(False, f"marks out of place: the matches disagree with them (90th percentile {gap:.1f} px)",
+        return Detection(False, "marks out of place: the matches disagree with them "
+                         f"(90th percentile {gap:.1f} px)",
                          homography=H, details=details, **base)
     return Detection(True, "", corners_px=corners, homography=H, details=details, **base)
 
