@@ -27,6 +27,10 @@ def test_nominal_pick_up_lifts_the_bracket(nominal):
     assert np.max(r.gripper_error_mm) <= 2.0
     assert r.ik_position_error_mm <= 1.0
     assert r.line_deviation_mm <= 1.0  # the descent and the lift are straight lines
+    # the fingers stop on the faces of the 10 mm tab, 5 mm from the centre plane (pickup.md says so)
+    s = pickup._robot_template()
+    fingers = [d for side in robot.SIDES for d in robot.finger_dofs(s, side)]
+    np.testing.assert_allclose(r.q[-1, fingers], br.TAB_SIZE[0] / 2, atol=5e-4)
 
 
 def test_both_arms_move_and_the_phases_come_in_the_papers_order(nominal):
@@ -68,6 +72,9 @@ def test_weld_holds_a_heavy_bracket_that_contact_alone_lets_tilt():
     contact = pickup.pick_up(T, _marks(T), mass=1.0, weld=False, record=False)
     assert welded.lifted and welded.bracket_tilt_deg < 1.0
     assert contact.grasped and contact.bracket_tilt_deg > 3.0
+    # at the bracket's own 0.2 kg the contact grip alone lifts it (pickup.md's table)
+    light = pickup.pick_up(T, _marks(T), weld=False, record=False)
+    assert light.lifted
 
 
 def test_arm_rows_on_scene_poses_and_a_failed_detection():

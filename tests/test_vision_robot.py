@@ -71,8 +71,8 @@ def test_home_pose_hands_down_above_the_table_in_front(skel):
     for side, sign in zip(robot.SIDES, (1, -1)):
         T = robot.tcp_pose(skel, side)
         np.testing.assert_allclose(T[:3, 2], [0, 0, 1], atol=1e-9)  # fingers point down
-        assert T[0, 3] > 0.4 and sign * T[1, 3] > 0.15
-        assert T[2, 3] - bracket.TABLE_TOP_Z > 0.1
+        assert T[0, 3] == pytest.approx(0.52, abs=0.005) and sign * T[1, 3] > 0.15
+        assert T[2, 3] - bracket.TABLE_TOP_Z == pytest.approx(0.16, abs=0.005)  # robot.md says so
     # the mirror: the right hand is the left one reflected in the x-z plane
     left, right = robot.tcp_pose(skel, "left")[:3, 3], robot.tcp_pose(skel, "right")[:3, 3]
     np.testing.assert_allclose(right, left * [1, -1, 1], atol=1e-12)

@@ -322,7 +322,7 @@ def _check_side(side) -> None:
 
 #: The bent home pose of one arm (rad), shoulder to wrist: the upper arm forward and down, the
 #: forearm forward and slightly up, the wrist pitched so that the hand points down; the hands hover
-#: 0.13 m above the table, in front of the shoulders. DLS IK from here converges in a few steps;
+#: 0.16 m above the table, in front of the shoulders. DLS IK from here converges in a few steps;
 #: from the straight arm (q = 0) the Jacobian has the elbow singularity.
 HOME_ARM = (-1.2, 0.0, 0.0, -1.0, 0.0, 2.2, 0.0)
 #: Fingers open 20 mm from the centre plane (a 40 mm gap around a 10 mm tab).

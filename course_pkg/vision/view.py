@@ -16,7 +16,7 @@ from course_pkg.vision import camera, pickup, robot
 
 ROOT = "pickup"
 #: Where the work space's centre (m, robot frame) is moved to: the viewer looks at the origin.
-CENTRE = np.array([0.3, 0.0, -0.12])
+CENTRE = np.array([0.3, 0.0, -0.1])
 
 
 def frustum_corners(waist_angle: float, table_z: float = br.TABLE_TOP_Z) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +96,7 @@ def pickup_scene(result: pickup.PickupResult, marks_robot=None, *, max_frames: i
     scene.animate_skeleton(skel, result.q[keep], fps=fps, prefix=f"{ROOT}/robot", extra=move_bracket)
     scene.vis["/Grid"].set_property("visible", False)  # the floor grid would cut through the table
     scene.vis["/Axes"].set_property("visible", False)
-    scene.set_camera(eye=[0.25, -1.05, 0.42])
+    scene.set_camera(eye=[0.3, -0.85, 0.38])
     return scene
 
 
