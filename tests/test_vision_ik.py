@@ -108,7 +108,10 @@ def test_solve_reaches_reachable_targets_within_1_mm(skel):
 def test_from_the_straight_arm_it_does_not_converge(skel):
     res = ik.solve(skel, "left_tcp", ik.nominal_grasp_target("left"), robot.arm_dofs(skel, "left"),
                    q0=np.zeros(skel.getNumDofs()), max_iterations=100)
-    assert not res.converged
+    assert not res.converged and res.position_error > 0.1  # pickup.md: "0.3 m from the target"
+    elbow = robot.dof_index(skel, "left_elbow")
+    assert res.q[elbow] == pytest.approx(skel.getPositionUpperLimits()[elbow])  # stuck on its limit
+    assert res.history.shape == (101, 2)
     home = ik.solve(skel, "left_tcp", ik.nominal_grasp_target("left"), robot.arm_dofs(skel, "left"),
                     q0=robot.home_positions(skel), max_iterations=100)
     assert home.converged and home.iterations < 10

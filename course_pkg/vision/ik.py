@@ -13,8 +13,9 @@ which is the minimiser of ‖J Δq − e‖² + λ² ‖Δq‖²: plain least sq
 DART's order), ``e`` the 6-vector of the rotation error (axis·angle, rad) and the position error (m)
 in the robot frame.
 
-From the straight, hanging arm (q = 0) the elbow is singular and the first steps are poor; from the
-bent home pose (:data:`course_pkg.vision.robot.HOME_ARM`) a few iterations reach 0.1 mm.
+From the straight, hanging arm (q = 0) the elbow is singular: nothing shortens the stretched arm,
+the steps bend the elbow against its limit and the solve stalls about 0.3 m from a holding point;
+from the bent home pose (:data:`course_pkg.vision.robot.HOME_ARM`) a few iterations reach 0.1 mm.
 """
 
 from __future__ import annotations
@@ -109,13 +110,15 @@ def pose_error(T_target, T) -> np.ndarray:
 @dataclass
 class IKResult:
     """``q``: all skeleton positions (ndofs,) after the solve; ``iterations``; ``position_error``
-    (m) and ``rotation_error`` (rad) at the end; ``converged`` (both below their tolerances)."""
+    (m) and ``rotation_error`` (rad) at the end; ``converged`` (both below their tolerances);
+    ``history``: (iterations + 1, 2) position and rotation error before each step and at the end."""
 
     q: np.ndarray
     iterations: int
     position_error: float
     rotation_error: float
     converged: bool
+    history: np.ndarray | None = None
 
 
 def jacobian(skeleton, body_name: str, dofs) -> np.ndarray:
@@ -180,14 +183,16 @@ def solve(skeleton, body_name: str, T_target, dofs, *, q0=None, damping: float =
 
     skeleton.setPositions(q)
     it = 0
+    history = []
     while True:
         T = np.asarray(body.getWorldTransform().matrix())
         e = pose_error(T_target, T)
         pos_err, rot_err = float(np.linalg.norm(e[3:])), float(np.linalg.norm(e[:3]))
+        history.append((pos_err, rot_err))
         done = pos_err <= position_tol and (rot_err <= rotation_tol or not orientation)
         if done or it >= max_iterations:
             return IKResult(q=q.copy(), iterations=it, position_error=pos_err,
-                            rotation_error=rot_err, converged=done)
+                            rotation_error=rot_err, converged=done, history=np.array(history))
         e = e[rows]
         norm = np.linalg.norm(e)
         if norm > MAX_STEP:
