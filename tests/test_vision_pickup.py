@@ -151,3 +151,12 @@ def test_the_wrong_implementations_of_arm_wrong_give_what_they_say(monkeypatch):
     monkeypatch.setattr(pickup.br, "holding_points_from_marks", lambda m: np.asarray(m)[[3, 2]])
     at_marks = pickup.pick_up(T, _marks(T), record=False)
     assert not at_marks.grasped and not at_marks.lifted
+
+
+@pytest.mark.parametrize("dx, dy, dyaw", [(sx * 0.06, sy * 0.06, sa * 0.35)
+                                          for sx in (-1, 1) for sy in (-1, 1) for sa in (-1, 1)])
+def test_the_corners_of_the_scenes_pose_range_are_picked_up(dx, dy, dyaw):
+    # scenes.random_bracket_pose draws +-6 cm and +-20 deg round the nominal: the arms reach all of it
+    T = br.bracket_pose(br.NOMINAL_POSITION[0] + dx, br.NOMINAL_POSITION[1] + dy, br.NOMINAL_YAW + dyaw)
+    r = pickup.pick_up(T, _marks(T), record=False)
+    assert r.lifted and np.max(r.gripper_error_mm) <= 0.2
