@@ -382,3 +382,22 @@ def test_a_blue_disc_beside_a_hidden_mark_is_not_taken_for_it():
     cv2.circle(img, (int(u - 30), int(v - 12)), 7, br.MARK_RGB, -1, cv2.LINE_AA)
     det = detect.detect_bracket(img)
     assert not det.found and det.reason.startswith("marks out of place"), det.reason
+
+
+@pytest.mark.parametrize("photo", ["immunohistochemistry", "coins", "hubble_deep_field"])
+def test_detect_on_a_background_the_scenes_never_use(photo):
+    """The reference pasted by a known homography onto other scikit-image photographs (never
+    used by the scenes): found, marks within 1 px of where the homography sends them."""
+    bg = getattr(data, photo)()
+    bg = np.stack([bg] * 3, -1) if bg.ndim == 2 else bg[..., :3]
+    bg = cv2.resize(bg, (640, 480), interpolation=cv2.INTER_AREA)
+    ref = br.reference_image()
+    H = cv2.getPerspectiveTransform(detect.reference_outline().astype(np.float32),
+                                    np.float32([[180, 150], [450, 170], [470, 330], [160, 310]]))
+    warped = cv2.warpPerspective(ref, H, (640, 480))
+    cover = cv2.warpPerspective(np.ones(ref.shape[:2], np.float32), H, (640, 480))[..., None]
+    img = np.clip(bg * (1 - cover) + warped * cover, 0, 255).astype(np.uint8)
+    det = detect.detect_bracket(img)
+    assert det.found, det.reason
+    truth = matching.apply_homography(H, br.REFERENCE_MARKS_PX)
+    assert np.max(np.linalg.norm(det.corners_px - truth, axis=1)) < 1.0
