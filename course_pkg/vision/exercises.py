@@ -213,3 +213,21 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"vision": [e.id for e in EXERCISES]}
+
+
+# Grading (issue 12): the package functions behind each reference (calling them is
+# ``used_reference``) and the key-idea cases.
+from course_pkg.checker import with_grading  # noqa: E402
+from course_pkg.vision import ik as _ik  # noqa: E402
+
+EXERCISES = with_grading(EXERCISES, {
+    "vision.ratio_test": dict(same_step=(matching.ratio_test,),
+                              key_cases=("exactly", "another threshold", "random")),
+    "vision.blue_mark_mask": dict(same_step=(marks.hsv_mask, marks.open_3x3),
+                                  key_cases=("brighter", "opening", "swapped", "random")),
+    "vision.centroid": dict(same_step=(marks.centroid,), key_cases=("column", "grey levels", "random")),
+    "vision.deproject": dict(same_step=(camera.deproject,), key_cases=("principal point", "far corners", "random")),
+    "vision.camera_pose": dict(same_step=(camera.camera_pose, camera.head_chain, camera.dh_transform),
+                               key_cases=("θh = 0", "waist turned", "nearly straight down", "random")),
+    "vision.dls_step": dict(same_step=(_ik.dls_step,), key_cases=("λ = 1", "singular", "6 x 7", "random")),
+})
