@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 export COURSE_BOOK := 1
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: help venv book test test-unit test-notebooks exercises lab constraints clean
+.PHONY: help venv book pdf test test-unit test-notebooks exercises lab constraints clean
 
 help:
 	@echo "make book   build the executed HTML book into _build/html"
@@ -36,6 +36,11 @@ book: $(STAMP)
 
 # The browser test (tests/browser) opens the built book, so `test` builds it first (cached pages
 # are not run again). Without Debian's chromium that test is skipped, and this says so.
+# A printable PDF of the whole book, offline, with Debian's TeX Live (README, "The book").
+pdf: $(STAMP)
+	$(BIN)/jupyter-book build . --builder pdflatex
+	@echo "Open _build/latex/book.pdf"
+
 test: $(STAMP)
 	$(BIN)/python -m course_pkg exercises check
 	$(BIN)/jupyter-book build . --warningiserror --keep-going

@@ -175,7 +175,7 @@ def count_rows(rows) -> dict:
     return out
 
 
-def paper_table(rows, width: int = 80) -> str:
+def paper_table(rows, width: int = 76) -> str:
     """The results pages' "paper vs ours" table, as plain text no wider than ``width``.
 
     ``rows`` are ReproRow objects or their ``as_dict()`` dicts. Each row prints its id, kind,

@@ -17,11 +17,11 @@ def draw_floor(ax, restaurant=None, labels: bool = True):
         ax.plot(*rest.circle_points[[i, j]].T, color="0.75", lw=1, ls="--", zorder=1)
     ax.plot(*rest.circle_points.T, "o", color="0.5", ms=11, mfc="white", zorder=2)
     for k, c in enumerate(rest.circle_points):
-        ax.text(*c, str(k), ha="center", va="center", fontsize=7, color="0.3", zorder=3, clip_on=True)
+        ax.text(*c, str(k), ha="center", va="center", fontsize=8, color="0.3", zorder=3, clip_on=True)
     for name, (at, _) in rest.task_points.items():
         ax.plot(*at, "^", ms=9, color="tab:orange", zorder=2)
         if labels:
-            ax.annotate(name, at, xytext=(0, -14), textcoords="offset points", ha="center", fontsize=7)
+            ax.annotate(name, at, xytext=(0, -14), textcoords="offset points", ha="center", fontsize=8)
     ax.plot(*rest.standby[0], "*", ms=14, color="tab:green", zorder=3)
     w, h = rest.data["size"]
     ax.set_aspect("equal")
