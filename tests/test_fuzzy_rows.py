@@ -35,3 +35,14 @@ def test_rows_match_the_criteria():
         assert r.kind in ROW_KINDS and r.criterion == R.CRITERIA[r.id].text
         assert r.ok == R.CRITERIA[r.id](r.ours)
         assert (r.paper is not None) == (r.kind == "reproduction")
+
+
+def test_rows_are_the_same_on_any_executor():
+    """``reproduce fuzzy --scheduler`` hands the runs to an executor; the rows must not change."""
+    from course_pkg.parallel import InlineExecutor, executor
+
+    gains = {"target": {"kp": 80.0, "ki": 0.0, "kd": 20.0}, "line": {"kp": 80.0, "ki": 0.0, "kd": 160.0}}
+    here = [r.as_dict() for r in R.reproduce(seeds=2, gains=gains)]
+    assert here == [r.as_dict() for r in R.reproduce(seeds=2, gains=gains, executor=InlineExecutor())]
+    with executor(jobs=2) as pool:
+        assert here == [r.as_dict() for r in R.reproduce(seeds=2, gains=gains, executor=pool)]

@@ -212,10 +212,13 @@ def rows_from_study(st: dict, avoid_seeds: int) -> list[ReproRow]:
     return rows + anticollision_rows(avoid_seeds)
 
 
-def reproduce(quick: bool = False, *, seeds: int | None = None, gains: dict | None = None) -> list[ReproRow]:
+def reproduce(quick: bool = False, *, seeds: int | None = None, gains: dict | None = None,
+              executor=None) -> list[ReproRow]:
     """Every row (module docstring). ``quick``: 5 Monte Carlo seeds and the small tuning grid.
-    ``seeds`` and ``gains`` (skipping the tuning) are for the tests."""
-    st = study(quick, seeds=seeds, gains=gains)
+    ``seeds`` and ``gains`` (skipping the tuning) are for the tests. ``executor`` (e.g.
+    :func:`course_pkg.parallel.executor` on a Dask scheduler: ``reproduce fuzzy --scheduler``)
+    runs the tuning and the Monte Carlo; the rows do not depend on it."""
+    st = study(quick, seeds=seeds, gains=gains, executor=executor)
     return rows_from_study(st, QUICK_AVOID_SEEDS if quick or seeds is not None else AVOID_SEEDS)
 
 
