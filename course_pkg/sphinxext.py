@@ -140,7 +140,7 @@ class ExecStatusTransform(SphinxPostTransform):
                 para += link
                 row += nodes.entry("", para)
                 row += nodes.entry("", nodes.paragraph(text="-" if runtime is None else f"{runtime:.1f}"))
-                row += nodes.entry("", nodes.paragraph(text="from the cache" if method == "cache" else method))
+                row += nodes.entry("", nodes.paragraph(text="execution cache" if method == "cache" else method))
                 row += nodes.entry("", nodes.paragraph(text="ok" if ok else f"failed: {error}"))
             summary = nodes.paragraph(text=f"{len(rows)} executed pages, {total:.0f} s of execution "
                                            f"in all; {sum(not r[3] for r in rows)} failed.")
