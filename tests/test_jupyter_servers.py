@@ -99,7 +99,10 @@ def _run_cells(server: Server, kernel_id: str, sources: list[str]) -> tuple[list
                 "parent_header": {}, "metadata": {}, "channel": "shell",
                 "content": {"code": src, "silent": False, "store_history": True,
                             "user_expressions": {}, "allow_stdin": False, "stop_on_error": True}}))
-            while True:
+            # A cell is done when its shell reply has come AND its output channel went idle: the
+            # two channels are independent, so output may arrive after the reply.
+            replied = idle = False
+            while not (replied and idle):
                 m = json.loads(ws.recv())
                 if m.get("parent_header", {}).get("msg_id") != msg_id:
                     continue
@@ -109,7 +112,9 @@ def _run_cells(server: Server, kernel_id: str, sources: list[str]) -> tuple[list
                 elif kind == "error":
                     errors.append({"source": src[:200], "ename": m["content"]["ename"]})
                 elif kind == "execute_reply":
-                    break
+                    replied = True
+                elif kind == "status" and m["content"].get("execution_state") == "idle":
+                    idle = True
     finally:
         ws.close()
     return out, errors
