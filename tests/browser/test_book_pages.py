@@ -110,8 +110,12 @@ _WIDTH_JS = r"""() => {
   // Output wraps at the column by design; a table (a line of dashes) must fit without wrapping.
   const ctx = document.createElement('canvas').getContext('2d');
   for (const pre of article.querySelectorAll('.cell_output pre')) {
-    const lines = pre.innerText.split('\n');
-    if (!lines.some(l => /^\s*-{10,}\s*$/.test(l))) continue;
+    const all = pre.innerText.split('\n');
+    const rule = all.findIndex(l => /^\s*-{10,}\s*$/.test(l));
+    if (rule < 0) continue;
+    // The table: its header (the line above the rule) down to the first blank line.
+    let end = all.findIndex((l, i) => i > rule && !l.trim());
+    const lines = all.slice(Math.max(0, rule - 1), end < 0 ? all.length : end);
     const st = getComputedStyle(pre);
     ctx.font = st.fontSize + ' ' + st.fontFamily;
     const widest = Math.max(...lines.map(l => ctx.measureText(l).width));
@@ -356,3 +360,18 @@ def test_toc_lists_every_page():
                if p.suffix in (".md", ".ipynb") and ".ipynb_checkpoints" not in p.parts}
     assert on_disk == set(PAGES), f"pages not in _toc.yml: {sorted(on_disk - set(PAGES))}; " \
                                   f"missing files: {sorted(set(PAGES) - on_disk)}"
+
+
+def test_width_check_catches_a_wide_table_and_spares_prose(browser):
+    page = browser.new_page(viewport=VIEWPORT)
+    table = "row  kind  paper  ours\n" + "-" * 30 + "\n" + "x" * 200 + "\n\n" + "a long prose line " * 20
+    prose = "no table here, just " * 30
+    page.set_content(f"""<article class="bd-article" style="width:500px">
+      <div class="cell_output"><pre style="white-space:pre-wrap">{table}</pre></div>
+      <div class="cell_output"><pre style="white-space:pre-wrap">{prose}</pre></div>
+      <div style="width:900px">too wide</div></article>""")
+    problems = page.evaluate(_WIDTH_JS)
+    page.close()
+    assert any(p.startswith("table wider than the column") for p in problems)
+    assert any(p.startswith("beyond the column") for p in problems)
+    assert sum(p.startswith("table wider") for p in problems) == 1  # the prose output is not a table
