@@ -15,6 +15,11 @@ from course_pkg.paths import repo_root
 EX = {e.id: e for e in exercises.EXERCISES}
 
 
+def _failures(result) -> str:
+    """Every failing case's line in full (the message lists the first few, cut to 120 characters)."""
+    return "\n".join(result.failures)
+
+
 def test_ids_and_notebook():
     assert list(EX) == ["fuzzy.kinematics", "fuzzy.memberships", "fuzzy.sugeno", "fuzzy.pid", "fuzzy.ir_distance"]
     assert exercises.NOTEBOOKS == {"fuzzy": list(EX)}
@@ -25,11 +30,11 @@ def test_ids_and_notebook():
 def test_kinematics_with_h_read_as_half_the_wheel_base_fails_on_the_spin():
     wrong = run_checks(EX["fuzzy.kinematics"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, b / 2))
     assert wrong.status == "failed" and 0 < wrong.points < wrong.max_points
-    spin = next(line for line in wrong.message.splitlines() if "spin in place" in line)
+    spin = next(line for line in wrong.failures if "spin in place" in line)
     assert "v_right=0.1, v_left=-0.1, dt=1, wheel_base=0.36" in spin
     assert "expected array([0. , 0. , 0.5556])" in spin and "returned array([0. , 0. , 1.1111])" in spin
     doubled = run_checks(EX["fuzzy.kinematics"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, 2 * b))
-    assert doubled.status == "failed" and "spin in place" in doubled.message
+    assert doubled.status == "failed" and "spin in place" in _failures(doubled)
 
 
 def test_the_spin_case_expects_the_corrected_eq_3():
@@ -45,9 +50,9 @@ def test_sugeno_with_min_instead_of_product_fails():
 
     result = run_checks(EX["fuzzy.sugeno"], with_min)
     assert result.status == "failed"
-    assert "between centres" in result.message and "expected -0.025, got -0.0666667" in result.message
+    assert "between centres" in _failures(result) and "expected -0.025, got -0.0666667" in _failures(result)
     # on the set centres one rule fires alone, so the minimum and the product agree there
-    assert "all 25 pairs of set centres" not in result.message
+    assert "all 25 pairs of set centres" not in _failures(result)
 
 
 def test_sugeno_with_table_ii_transposed_fails_on_the_off_diagonal_pairs():
@@ -59,7 +64,7 @@ def test_sugeno_with_table_ii_transposed_fails_on_the_off_diagonal_pairs():
         return SugenoController(e_range=e_range, de_range=de_range, outputs=tuple(outputs), table=transposed)(e, de)
 
     result = run_checks(EX["fuzzy.sugeno"], wrong)
-    assert result.status == "failed" and "e = ZE, de = NB" in result.message
+    assert result.status == "failed" and "e = ZE, de = NB" in _failures(result)
 
 
 def test_pid_with_anti_windup_or_a_derivative_kick_fails():
@@ -71,7 +76,7 @@ def test_pid_with_anti_windup_or_a_derivative_kick_fails():
         return np.array([pid(float(x)) for x in e])
 
     result = run_checks(EX["fuzzy.pid"], anti_windup)
-    assert result.status == "failed" and "no anti-windup" in result.message
+    assert result.status == "failed" and "no anti-windup" in _failures(result)
 
     def kick(errors, kp, ki, kd, period, limit):
         u = exercises.pid_voltages(errors, kp, ki, kd, period, limit)
@@ -81,7 +86,7 @@ def test_pid_with_anti_windup_or_a_derivative_kick_fails():
         return u
 
     result = run_checks(EX["fuzzy.pid"], kick)
-    assert result.status == "failed" and "no derivative kick" in result.message
+    assert result.status == "failed" and "no derivative kick" in _failures(result)
 
 
 def test_memberships_without_shoulders_fail():
@@ -94,7 +99,7 @@ def test_memberships_without_shoulders_fail():
         return mu
 
     result = run_checks(EX["fuzzy.memberships"], no_shoulders)
-    assert result.status == "failed" and "shoulders" in result.message
+    assert result.status == "failed" and "shoulders" in _failures(result)
 
 
 def test_ir_without_clipping_or_validation_fails():
@@ -104,8 +109,8 @@ def test_ir_without_clipping_or_validation_fails():
             return np.where(v > 0, 0.3309 / np.where(v > 0, v, 1.0) - 0.02727, 0.8)
 
     result = run_checks(EX["fuzzy.ir_distance"], unclipped)
-    assert result.status == "failed" and "clipped to 0.10 m" in result.message
-    assert "should raise ValueError" in result.message        # NaN goes through np.where unchecked
+    assert result.status == "failed" and "clipped to 0.10 m" in _failures(result)
+    assert "should raise ValueError" in _failures(result)        # NaN goes through np.where unchecked
 
 
 def test_stubs_are_not_attempted():

@@ -80,8 +80,8 @@ def test_dijkstra_that_fixes_a_distance_when_first_reached_fails_on_the_detour()
 
     result = run_checks(EX["restaurant.dijkstra"], first_reached)
     assert result.status == "failed" and 0 < result.points < result.max_points
-    assert "a long direct edge" in result.message and "expected array([0., 2., 1., 3.])" in result.message
-    assert "eq. (1), unit weights" not in result.message           # breadth-first search is right there
+    assert "a long direct edge" in _failures(result) and "expected array([0., 2., 1., 3.])" in _failures(result)
+    assert "eq. (1), unit weights" not in _failures(result)           # breadth-first search is right there
 
 
 def test_dijkstra_with_zero_as_an_edge_or_the_transposed_matrix_fails():
@@ -108,8 +108,8 @@ def test_dijkstra_with_zero_as_an_edge_or_the_transposed_matrix_fails():
     assert "expected array([0., 6., 5.]), returned array([0., 0., 0.])" in _failures(result)
 
     transposed = run_checks(EX["restaurant.dijkstra"], lambda w, s: exercises.dijkstra_distances(np.asarray(w).T, s))
-    assert transposed.status == "failed" and "one-way cycle" in transposed.message
-    assert "expected array([4., 0., 3.]), returned array([2., 0., 3.])" in transposed.message
+    assert transposed.status == "failed" and "one-way cycle" in _failures(transposed)
+    assert "expected array([4., 0., 3.]), returned array([2., 0., 3.])" in _failures(transposed)
 
 
 def test_dijkstra_without_input_checks_fails_the_bad_inputs():
@@ -118,19 +118,19 @@ def test_dijkstra_without_input_checks_fails_the_bad_inputs():
                                             int(source) % len(weights))
 
     result = run_checks(EX["restaurant.dijkstra"], unchecked)
-    assert result.status == "failed" and "should raise ValueError" in result.message
+    assert result.status == "failed" and "should raise ValueError" in _failures(result)
 
 
 def test_shortest_path_not_reversed_or_wrapping_negative_targets_fails():
     not_reversed = run_checks(EX["restaurant.shortest_path"], lambda p, t: shortest_path(p, t)[::-1])
-    assert not_reversed.status == "failed" and "a chain with source 5" in not_reversed.message
+    assert not_reversed.status == "failed" and "a chain with source 5" in _failures(not_reversed)
 
     def wraps(previous, target):
         prev = list(previous)
         return shortest_path(prev, target % len(prev)) if prev else shortest_path(prev, target)
 
     result = run_checks(EX["restaurant.shortest_path"], wraps)
-    assert result.status == "failed" and "target -1 must raise ValueError" in result.message
+    assert result.status == "failed" and "target -1 must raise ValueError" in _failures(result)
 
     def no_cycle_check(previous, target):
         prev = np.asarray(previous, dtype=int)
@@ -142,7 +142,7 @@ def test_shortest_path_not_reversed_or_wrapping_negative_targets_fails():
         return path[::-1]
 
     result = run_checks(EX["restaurant.shortest_path"], no_cycle_check)
-    assert result.status == "failed" and "cycle" in result.message
+    assert result.status == "failed" and "cycle" in _failures(result)
 
 
 def _kld(k, epsilon, delta, *, power=3, df=None, z=None):
@@ -169,14 +169,14 @@ def test_kld_wrong_formulas_fail(wrong, label):
     result = run_checks(EX["restaurant.kld_sample_size"], wrong)
     assert result.status == "failed", result.message
     if label == "exact χ² quantile":
-        assert "expected 65.8577, got 66.349" in result.message
+        assert "expected 65.8577, got 66.349" in _failures(result)
     else:
         assert label in _failures(result)
 
 
 def test_kld_with_the_square_prints_the_expected_and_the_returned_value():
     result = run_checks(EX["restaurant.kld_sample_size"], lambda k, e, d: _kld(k, e, d, power=2))
-    line = next(ln for ln in result.message.splitlines() if "k = 2, the first k" in ln)
+    line = next(ln for ln in _failures(result).splitlines() if "k = 2, the first k" in ln)
     assert "kld_sample_size(k=2, epsilon=0.05, delta=0.01)" in line and "expected 65.8577" in line
 
 
@@ -190,11 +190,11 @@ def test_auction_by_the_optimal_assignment_or_ignoring_priority_fails():
         return winners
 
     result = run_checks(EX["restaurant.auction"], hungarian)
-    assert result.status == "failed" and "greedy by priority is not optimal" in result.message
-    assert "expected array([0, 1]), returned array([1, 0])" in result.message
+    assert result.status == "failed" and "greedy by priority is not optimal" in _failures(result)
+    assert "expected array([0, 1]), returned array([1, 0])" in _failures(result)
 
     fifo_only = run_checks(EX["restaurant.auction"], lambda c, p: exercises.auction_winners(c, np.zeros(len(p), int)))
-    assert fifo_only.status == "failed" and "one robot, three tasks" in fifo_only.message
+    assert fifo_only.status == "failed" and "one robot, three tasks" in _failures(fifo_only)
 
     def unstable(costs, priorities):                          # ranks reversed within a level: LIFO
         p = np.asarray(priorities, dtype=float)
@@ -212,7 +212,7 @@ def test_auction_by_the_optimal_assignment_or_ignoring_priority_fails():
         return out
 
     result = run_checks(EX["restaurant.auction"], unstable)
-    assert result.status == "failed" and "first in first out" in result.message
+    assert result.status == "failed" and "first in first out" in _failures(result)
 
 
 def test_auction_floor_case_has_an_exact_tie():

@@ -12,12 +12,16 @@ expected values in its own process, on inputs drawn from a seed the notebook nev
 
 from __future__ import annotations
 
+import inspect
+
 from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
-from course_pkg.checker.exercise import (PUBLIC_SEED, Case, Exercise, ExerciseResult, Outcome, evaluate,
-                                         run_checks, with_grading)
+from course_pkg.checker.exercise import (PUBLIC_SEED, STATUS_MARKS, Case, Exercise, ExerciseResult, Outcome,
+                                         evaluate, run_checks, with_grading, with_hints)
+from course_pkg.checker.values import code, describe
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
-           "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading"]
+           "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading", "with_hints",
+           "show_case", "hint", "check_all"]
 
 
 def _chapter_module(chapter: str):
@@ -77,3 +81,92 @@ def check(exercise_id: str, func, *, seed: int = PUBLIC_SEED) -> None:
     """
     result = run_checks(get_exercise(exercise_id), func, seed=seed, watch=True)
     print(result.format())
+
+
+def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
+    """Print case ``n`` (1-based, as the failure lines number them) of ``exercise_id`` in full, as
+    code a student can paste to rerun it, and return its arguments: ``f(*show_case(...))`` calls
+    ``f`` on exactly what :func:`check` gave it (the same seeded cases)."""
+    exercise = get_exercise(exercise_id)
+    cases = exercise.cases(seed)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= len(cases):
+        raise ValueError(f"n must be a case number from 1 to {len(cases)}, got {n!r}")
+    case = cases[n - 1]
+    names = exercise.argument_names()
+    names = [names[i] if i < len(names) else f"arg{i + 1}" for i in range(len(case.args))]
+    lines = [f"# {exercise_id}, case {n} of {len(cases)} ({case.label})"]
+    lines += [f"{name} = {code(arg)}" for name, arg in zip(names, case.args)]
+    expected = exercise.expected(case)
+    answer = f"raises ValueError ({expected.message})" if expected.error else describe(expected.value)
+    lines.append(f"{exercise.function}({', '.join(names)})")
+    lines.append(f"# the answer: {answer}")
+    print("\n".join(lines))
+    return case.args
+
+
+def hint(exercise_id: str, n: int = 1) -> str:
+    """Print and return hint ``n`` (1 first, 2 the next) of ``exercise_id``: the idea to use, never
+    the code."""
+    exercise = get_exercise(exercise_id)
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"n must be a hint number 1, 2, ..., got {n!r}")
+    if not exercise.hints:
+        text = f"{exercise_id} has no hints yet: reread the exercise's text and the chapter's section it names."
+    elif n > len(exercise.hints):
+        text = f"{exercise_id} has {len(exercise.hints)} hint(s); hint({exercise_id!r}, {len(exercise.hints)}) is the last."
+    else:
+        text = f"Hint {n} of {len(exercise.hints)} for {exercise_id}: {exercise.hints[n - 1]}"
+    print(text)
+    return text
+
+
+def _guess_notebook(namespace: dict) -> str:
+    """The exercise notebook most of whose functions ``namespace`` defines."""
+    best, best_count = None, 0
+    for notebook in notebook_ids():
+        count = sum(callable(namespace.get(e.function)) for e in notebook_exercises(notebook))
+        if count > best_count:
+            best, best_count = notebook, count
+    if best is None:
+        raise ValueError("check_all found none of the exercises' functions here: pass notebook=, e.g. 'tools'")
+    return best
+
+
+#: Widths of the columns of :func:`check_all`'s table (exercise, status, points).
+_TABLE_WIDTHS = (44, 28, 13)
+
+
+def check_all(notebook: str | None = None, *, namespace: dict | None = None, seed: int = PUBLIC_SEED) -> list:
+    """Check every exercise of an exercise notebook and print one table: exercise, status, points.
+
+    The functions are looked up by name in ``namespace`` (default: the caller's globals, i.e. the
+    notebook's), so call it in the notebook's last cell; a function not defined there, or still
+    raising ``NotImplementedError``, is "not attempted". ``notebook`` defaults to the notebook
+    most of whose functions are defined. Returns the :class:`ExerciseResult` of each exercise.
+    """
+    if namespace is None:
+        namespace = inspect.currentframe().f_back.f_globals
+    if not isinstance(namespace, dict):
+        raise ValueError(f"namespace must be a dict of names, got {type(namespace).__name__}")
+    notebook = notebook or _guess_notebook(namespace)
+    results = []
+    for exercise in notebook_exercises(notebook):
+        func = namespace.get(exercise.function)
+        if func is None:
+            results.append(ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
+                                          f"not attempted yet: {exercise.function}() is not defined"))
+        else:
+            results.append(run_checks(exercise, func, seed=seed, watch=True))
+    w_id, w_status, w_points = _TABLE_WIDTHS
+    rule = "-" * (w_id + w_status + w_points + 4)
+    lines = [f"{'exercise':<{w_id}}  {'status':<{w_status}}  {'points':>{w_points}}", rule]
+    for r in results:
+        status = STATUS_MARKS[r.status].lower()
+        if r.status == "failed":
+            status += f" ({r.n_cases - r.n_passed} of {r.n_cases} cases)"
+        lines.append(f"{r.id[:w_id]:<{w_id}}  {status[:w_status]:<{w_status}}  "
+                     f"{f'{r.points:g} / {r.max_points:g}':>{w_points}}")
+    total, best = sum(r.points for r in results), sum(r.max_points for r in results)
+    lines += [rule, f"{'total':<{w_id}}  {'':<{w_status}}  {f'{total:g} / {best:g}':>{w_points}}"]
+    print("\n".join(lines))
+    return results

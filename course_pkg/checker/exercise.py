@@ -20,12 +20,15 @@ import numpy as np
 
 from course_pkg.checker import probe
 from course_pkg.checker.probe import code_keys
-from course_pkg.checker.values import compare, describe
+from course_pkg.checker.values import compare, describe, describe_pair
 
 #: The seed of the cases a student sees in the notebook. The grader draws its own.
 PUBLIC_SEED = 20261213
 #: At most this many failing cases are listed, so a message stays readable.
 MAX_LISTED_FAILURES = 5
+#: No line of a verdict is longer than this (inputs and values are cut with "…"; ``show_case``
+#: prints a case in full).
+MAX_LINE = 120
 #: Share of an exercise's points carried by its key-idea cases (the rest: other valid cases, then
 #: bad-input cases, :data:`OTHER_SHARE` and :data:`BAD_INPUT_SHARE`; an empty group's share goes to the others).
 KEY_SHARE, OTHER_SHARE, BAD_INPUT_SHARE = 0.7, 0.2, 0.1
@@ -90,7 +93,9 @@ class Exercise:
     * ``partial_credit=False``: all or nothing;
     * ``erratum``: the paper's printed (wrong) form of the step; an answer that agrees with it on
       the cases where it differs from the reference gets at most :data:`ERRATUM_CAP` of the points;
-    * ``lists_for_arrays``: accept a list where the answer is an array (default: no).
+    * ``lists_for_arrays``: accept a list where the answer is an array (default: no);
+    * ``hints``: what :func:`course_pkg.checker.hint` tells a stuck student, first hint first
+      (the idea, the equation, the erratum or edge case to mind; never the code).
     """
 
     id: str
@@ -106,6 +111,7 @@ class Exercise:
     key_cases: tuple = ()
     erratum: Callable | None = None
     lists_for_arrays: bool = False
+    hints: tuple = ()
 
     def cases(self, seed: int) -> list[Case]:
         cases = list(self.make_cases(np.random.default_rng(seed)))
@@ -167,6 +173,19 @@ def with_grading(exercises, table: dict) -> list:
     return [dataclasses.replace(e, **table.get(e.id, {})) for e in exercises]
 
 
+def with_hints(exercises, hints: dict) -> list:
+    """``exercises`` with the hints of ``hints`` (``{exercise id: (first hint, second hint, ...)}``);
+    an id that does not exist is an error, as in :func:`with_grading`."""
+    by_id = {e.id for e in exercises}
+    unknown = sorted(set(hints) - by_id)
+    if unknown:
+        raise ValueError(f"hints for unknown exercises: {', '.join(unknown)}")
+    for exercise_id, texts in hints.items():
+        if not isinstance(texts, tuple) or not all(isinstance(t, str) and t.strip() for t in texts):
+            raise ValueError(f"{exercise_id}: hints must be a tuple of non-empty strings")
+    return [dataclasses.replace(e, hints=hints[e.id]) if e.id in hints else e for e in exercises]
+
+
 def _functions(callables):
     """``(function, dotted name)`` for each callable: functions, methods, partials, the methods of
     a class, the ``__call__`` of an instance."""
@@ -204,6 +223,7 @@ class ExerciseResult:
     message: str
     n_cases: int = 0
     n_passed: int = 0
+    #: one line per failing case, in full (``message`` lists the first ones cut to :data:`MAX_LINE`)
     failures: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
@@ -222,36 +242,75 @@ STATUS_MARKS = {"passed": "PASSED", "failed": "FAILED", "not_attempted": "NOT AT
                 "copied_reference": "COPIED THE PACKAGE'S ANSWER", "tampered": "TAMPERED WITH THE CHECK"}
 
 
+def _cut(text: str, width: int) -> str:
+    """``text``, cut to ``width`` characters with "…" where it was cut."""
+    return text if len(text) <= width else text[: max(width - 1, 0)] + "…"
+
+
+def _cut_call(call: str, width: int) -> str:
+    """``name(a=..., b=...)`` cut to ``width``, its closing parenthesis kept."""
+    return call if len(call) <= width else call[: max(width - 2, 0)] + "…)"
+
+
+def fit_line(head: str, call: str, middle: str, reason: str, width: int = MAX_LINE - 2) -> str:
+    """``head + call + middle + reason`` in at most ``width`` characters. What is kept, in order:
+    the case's label in ``head`` (what the case probes), the reason (where the answer goes wrong),
+    the expected and returned values (``middle``), the input in ``call`` (cut with "…", as
+    ``show_case`` prints it in full)."""
+    line = head + call + middle + reason
+    if len(line) <= width:
+        return line
+    if len(head) > 64:
+        head = head[:61] + "…): "
+    fixed = len(head) + len(reason)
+    min_call = call.find("(") + 3                 # "name(…)"
+    if middle and fixed + len(middle) + min_call <= width:
+        return head + _cut_call(call, width - fixed - len(middle)) + middle + reason
+    return _cut(head + _cut_call(call, max(width - fixed, min_call)) + reason, width)
+
+
 def _case_verdict(exercise: Exercise, case: Case, expected: Outcome, got: Outcome) -> str | None:
     """``None`` if the student's outcome matches; else one line naming input, expected and returned."""
+    parts = _verdict_parts(exercise, case, expected, got)
+    return None if parts is None else "".join(parts)
+
+
+def _verdict_parts(exercise: Exercise, case: Case, expected: Outcome, got: Outcome):
+    """``None``, or ``(call, values, reason)``: the call with its input, the expected and returned
+    values (empty where the reason says them already), and what is wrong -- each fact once."""
     call = exercise.call_text(case)
     if got.hits:
-        return f"{call} called the package's answer: {', '.join(got.hits)}"
+        return call, "", f" called the package's answer: {', '.join(got.hits)}"
     if got.mutated:
         names = exercise.argument_names()
         which = ", ".join(f"`{names[i]}`" if i < len(names) else f"argument {i + 1}" for i in got.mutated)
-        return f"{call} modified its input {which} in place (work on a copy)"
-    return _value_verdict(exercise, call, expected, got)
+        return call, "", f" modified its input {which} in place (work on a copy)"
+    parts = _value_verdict(exercise, expected, got)
+    return None if parts is None else (call, *parts)
 
 
-def _value_verdict(exercise: Exercise, call: str, expected: Outcome, got: Outcome) -> str | None:
+def _value_verdict(exercise: Exercise, expected: Outcome, got: Outcome):
+    """``None`` or ``(values, reason)`` (see :func:`_verdict_parts`)."""
     if expected.error == "ValueError":
         if got.error is None:
-            return f"{call} should raise ValueError ({expected.message}), but returned {describe(got.value)}"
+            return "", f" should raise ValueError ({expected.message}), but returned {describe(got.value)}"
         if "ValueError" not in got.error_mro and got.error != "ValueError":
-            return f"{call} should raise ValueError ({expected.message}), but raised {got.error}: {got.message}"
+            return "", f" should raise ValueError ({expected.message}), but raised {got.error}: {got.message}"
         return None
     if got.error is not None:
-        return f"{call} raised {got.error}: {got.message}; expected {describe(expected.value)}"
+        return "", f" raised {got.error}: {got.message}; expected {describe(expected.value)}"
     reason = compare(expected.value, got.value, rtol=exercise.rtol, atol=exercise.atol,
                      lists_for_arrays=exercise.lists_for_arrays)
     if reason is None:
         return None
-    return f"{call}: expected {describe(expected.value)}, returned {describe(got.value)}; {reason}"
+    if not isinstance(expected.value, (np.ndarray, tuple, list, dict)):
+        return "", f": {reason}"                      # "expected 0.5, got 0.500025" says it all
+    e_text, g_text = describe_pair(expected.value, got.value)
+    return f": expected {e_text}, returned {g_text}", f"; {reason}"
 
 
 def _matches(exercise: Exercise, expected: Outcome, got: Outcome) -> bool:
-    return _value_verdict(exercise, "", expected, got) is None
+    return _value_verdict(exercise, expected, got) is None
 
 
 def _filled(value, fill):
@@ -355,12 +414,12 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     n = len(cases)
     if tampered:
         return ExerciseResult(exercise.id, "tampered", 0.0, exercise.points,
-                              f"{exercise.function}() was not graded: {tampered}", n, 0)
+                              _cut(f"{exercise.function}() was not graded: {tampered}", MAX_LINE), n, 0)
     copied = copied or next((c for g in got for c in g.copies), "")
     if copied and not any(g.hits for g in got):
         return ExerciseResult(exercise.id, "copied_reference", 0.0, exercise.points,
-                              f"{exercise.function}() is the source of the package's {copied} with names, "
-                              "layout and comments changed: for the instructor to review", n, 0)
+                              _cut(f"{exercise.function}() is the source of the package's {copied}", MAX_LINE)
+                              + "\nwith names, layout and comments changed: for the instructor to review", n, 0)
     if all(g.error == "NotImplementedError" for g in got):
         return ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
                               f"not attempted yet: {exercise.function}() still raises NotImplementedError", n, 0)
@@ -370,12 +429,13 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     key = [any(w in c.label for w in exercise.key_cases) or ec for c, ec in zip(cases, erratum_case)]
     weights = case_weights(exercise, cases, expected, key)
     useful = informative(exercise, cases, expected)
-    failures, passed_ok = [], []
+    failures, fitted, passed_ok = [], [], []
     for i, (case, e, g) in enumerate(zip(cases, expected, got)):
-        verdict = _case_verdict(exercise, case, e, g)
-        passed_ok.append(verdict is None)
-        if verdict:
-            failures.append(f"case {i + 1} ({case.label}): {verdict}")
+        parts = _verdict_parts(exercise, case, e, g)
+        passed_ok.append(parts is None)
+        if parts:
+            failures.append(f"case {i + 1} ({case.label}): " + "".join(parts))
+            fitted.append(fit_line(f"case {i + 1} ({case.label}): ", *parts))
     hits = sorted({h for g in got for h in g.hits})
     n_passed = sum(passed_ok)
     if not failures:
@@ -399,19 +459,27 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     if not exercise.partial_credit:
         notes.append("all or nothing")
     # The cases that called the package's answer are summed up in one line, not listed.
-    shown = [f for f, g in zip(failures, [g for g, ok in zip(got, passed_ok) if not ok]) if not g.hits]
+    shown = [f for f, g in zip(fitted, [g for g, ok in zip(got, passed_ok) if not ok]) if not g.hits]
     listed = shown[:MAX_LISTED_FAILURES]
     more = len(shown) - len(listed)
-    lines = [f"{len(failures)} of {n} cases failed" + (f" ({'; '.join(notes)})" if notes else "") + ":"] \
+    lines = [f"{len(failures)} of {n} cases failed" + "".join(f"; {note}" for note in notes)] \
         if listed or not hits else []
+    if lines and len(lines[0]) > MAX_LINE:           # the notes on lines of their own
+        lines = [f"{len(failures)} of {n} cases failed:"] + [_cut(f"  ({note})", MAX_LINE) for note in notes]
+    if listed:
+        lines.append(_cut(f"(show_case({exercise.id!r}, n) prints case n in full, to rerun it)", MAX_LINE))
     lines += ["  " + f for f in listed]
     if more:
         lines.append(f"  ... and {more} more")
     status = "used_reference" if hits else "failed"
     if hits:
         n_hit = sum(1 for g in got if g.hits)
-        lines.insert(0, f"{exercise.function}() called the package's answer ({', '.join(hits)}) "
-                        f"in {n_hit} of {n} cases: those cases score 0")
+        ref = getattr(exercise.reference, "__name__", "")
+        hits.sort(key=lambda h: h.rsplit(".", 1)[-1] != ref)      # the reference first
+        more = f" and {len(hits) - 1} more, below" if len(hits) > 1 else ""
+        lines[:0] = [_cut(f"{exercise.function}() called the package's answer ({hits[0]}{more}) "
+                          f"in {n_hit} of {n} cases: those cases score 0", MAX_LINE)] \
+            + [_cut(f"  also {h}", MAX_LINE) for h in hits[1:]]
     return ExerciseResult(exercise.id, status, points, exercise.points, "\n".join(lines), n, n_passed, failures)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from numbers import Number
 
 import numpy as np
@@ -11,21 +12,23 @@ from course_pkg.checker.wire import Unsupported
 _MAX_TEXT = 160
 
 
-def describe(value) -> str:
-    """A short, readable rendering of a value for a failure message (never more than ~160 chars)."""
+def describe(value, precision: int = 4) -> str:
+    """A short, readable rendering of a value for a failure message (never more than ~160 chars):
+    arrays with ``precision`` digits after the point, floats with ``max(6, precision)`` significant
+    digits (:func:`describe_pair` raises both until two different values look different)."""
     if isinstance(value, np.ndarray):
-        with np.printoptions(precision=4, suppress=True, threshold=8, edgeitems=3):
+        with np.printoptions(precision=precision, suppress=True, threshold=8, edgeitems=3):
             text = np.array2string(value, separator=", ")
-        text = f"array({text})" if value.ndim else f"array({value.item()!r})"
+        text = f"array({text})" if value.ndim else f"array({_float_text(value.item(), precision)})"
         if value.size > 8 or value.ndim > 1:
             text += f" shape {value.shape}"
-    elif isinstance(value, float):
-        text = f"{value:.6g}"
+    elif isinstance(value, (float, np.floating)):
+        text = _float_text(float(value), precision)
     elif isinstance(value, (tuple, list)):
-        inner = ", ".join(describe(v) for v in value[:6]) + (", ..." if len(value) > 6 else "")
+        inner = ", ".join(describe(v, precision) for v in value[:6]) + (", ..." if len(value) > 6 else "")
         text = f"({inner}{',' if len(value) == 1 else ''})" if isinstance(value, tuple) else f"[{inner}]"
     elif isinstance(value, dict):
-        text = "{" + ", ".join(f"{k!r}: {describe(v)}" for k, v in list(value.items())[:6]) + "}"
+        text = "{" + ", ".join(f"{k!r}: {describe(v, precision)}" for k, v in list(value.items())[:6]) + "}"
     else:
         try:
             text = repr(value)
@@ -33,6 +36,64 @@ def describe(value) -> str:
             text = f"<{type(value).__name__}>"
     text = " ".join(text.split())
     return text if len(text) <= _MAX_TEXT else text[: _MAX_TEXT - 3] + "..."
+
+
+def _float_text(x, precision: int = 4) -> str:
+    return f"{x:.{max(6, precision)}g}" if isinstance(x, float) else repr(x)
+
+
+#: The precisions :func:`describe_pair` tries, in turn; 17 significant digits tell any two doubles apart.
+_PRECISIONS = (4, 6, 8, 10, 12, 14, 17)
+
+
+def describe_pair(expected, got) -> tuple[str, str]:
+    """``describe`` of both values, with the fewest digits that make them look different (when
+    their renderings differ at all): 0.5 and 0.500025 never both print as 0.5."""
+    texts = (describe(expected), describe(got))
+    if texts[0] != texts[1]:
+        return texts
+    for precision in _PRECISIONS[1:]:
+        pair = (describe(expected, precision), describe(got, precision))
+        if pair[0] != pair[1]:
+            return pair
+    return texts
+
+
+def _float_code(x) -> str:
+    x = float(x)
+    return repr(x) if np.isfinite(x) else "np.nan" if np.isnan(x) else ("np.inf" if x > 0 else "-np.inf")
+
+
+def code(value) -> str:
+    """``value`` as Python a student can paste and run (``np`` being numpy), in full: every element
+    of an array, every float with the digits that give back the same double."""
+    if isinstance(value, np.ndarray):
+        with np.printoptions(threshold=sys.maxsize, floatmode="unique", linewidth=100):
+            body = np.array2string(value, separator=", ", max_line_width=100,
+                                   formatter={"float_kind": _float_code} if value.dtype.kind == "f" else None)
+        if value.ndim == 0:
+            body = code(value.item())
+        dtype = value.dtype.name
+        default = {"f": "float64", "i": "int64", "b": "bool"}.get(value.dtype.kind)
+        suffix = "" if dtype == default else f", dtype=np.{dtype}"
+        return f"np.array({body}{suffix})"
+    if isinstance(value, (bool, np.bool_)):
+        return repr(bool(value))
+    if isinstance(value, np.integer):
+        return repr(int(value))
+    if isinstance(value, (float, np.floating)):
+        return _float_code(value)
+    if isinstance(value, tuple):
+        inner = ", ".join(code(v) for v in value)
+        return f"({inner}{',' if len(value) == 1 else ''})"
+    if isinstance(value, list):
+        return "[" + ", ".join(code(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{code(k)}: {code(v)}" for k, v in value.items()) + "}"
+    try:
+        return repr(value)
+    except Exception:
+        return f"<{type(value).__name__}>"
 
 
 def _kind(value) -> str:
@@ -89,16 +150,16 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
                     idx = tuple(int(i) for i in np.argwhere(wild)[0])
                     where_el = f" [{', '.join(map(str, idx))}]" if exp.ndim else ""
                     return (f"element{where_el}{at} is {describe(got[idx].item())} where the answer is finite "
-                            f"({describe(exp[idx].item())}; {int(wild.sum())} of {exp.size} elements NaN or inf)")
+                            f"({describe(exp[idx].item())}; {int(wild.sum())} of {exp.size} NaN or inf)")
             both_nan = np.isnan(exp) & np.isnan(got) if exp.dtype.kind in "fc" and got.dtype.kind in "fc" else False
             close = np.isclose(got, exp, rtol=rtol, atol=atol, equal_nan=False) | both_nan
             bad = np.argwhere(~close)
         if len(bad):
             idx = tuple(int(i) for i in bad[0])
             where_el = f" [{', '.join(map(str, idx))}]" if exp.ndim else ""
-            e, g = exp[idx].item(), got[idx].item()
-            return (f"element{where_el}{at} is {describe(g)} instead of {describe(e)} "
-                    f"({len(bad)} of {exp.size} elements beyond rtol={rtol:g}, atol={atol:g})")
+            e_text, g_text = describe_pair(exp[idx].item(), got[idx].item())
+            return (f"element{where_el}{at} is {g_text} instead of {e_text} "
+                    f"({len(bad)} of {exp.size} wrong)")
         return None
     if isinstance(expected, (bool, np.bool_)):
         if not isinstance(got, (bool, np.bool_)):
@@ -117,7 +178,8 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
         if not np.isfinite(float(got)) and np.isfinite(float(expected)):
             return f"got {describe(float(got))}{at} where the answer is finite ({describe(float(expected))})"
         if not np.isclose(float(got), float(expected), rtol=rtol, atol=atol):
-            return f"expected {describe(float(expected))}{at}, got {describe(float(got))} (tolerance rtol={rtol:g}, atol={atol:g})"
+            e_text, g_text = describe_pair(float(expected), float(got))
+            return f"expected {e_text}{at}, got {g_text}"
         return None
     if isinstance(expected, (tuple, list)):
         if not isinstance(got, (tuple, list)):
@@ -142,4 +204,11 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
             if reason:
                 return reason
         return None
-    return None if expected == got else f"expected {describe(expected)}{at}, got {describe(got)}"
+    try:
+        same = bool(expected == got)
+    except (TypeError, ValueError):        # e.g. an array where a string is expected
+        same = False
+    if same:
+        return None
+    e_text, g_text = describe_pair(expected, got)
+    return f"expected {e_text}{at}, got {g_text}"
