@@ -13,6 +13,7 @@ expected values in its own process, on inputs drawn from a seed the notebook nev
 from __future__ import annotations
 
 import inspect
+import textwrap
 
 from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
 from course_pkg.checker.exercise import (PUBLIC_SEED, STATUS_MARKS, Case, Exercise, ExerciseResult, Outcome,
@@ -104,6 +105,10 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
     return case.args
 
 
+#: The width hints are wrapped to (the book's code column).
+HINT_WIDTH = 76
+
+
 def hint(exercise_id: str, n: int = 1) -> str:
     """Print and return hint ``n`` (1 first, 2 the next) of ``exercise_id``: the idea to use, never
     the code."""
@@ -116,6 +121,7 @@ def hint(exercise_id: str, n: int = 1) -> str:
         text = f"{exercise_id} has {len(exercise.hints)} hint(s); hint({exercise_id!r}, {len(exercise.hints)}) is the last."
     else:
         text = f"Hint {n} of {len(exercise.hints)} for {exercise_id}: {exercise.hints[n - 1]}"
+    text = textwrap.fill(text, HINT_WIDTH)
     print(text)
     return text
 

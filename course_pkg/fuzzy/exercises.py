@@ -214,3 +214,41 @@ EXERCISES = with_grading(EXERCISES, {
     "fuzzy.pid": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
     "fuzzy.ir_distance": dict(same_step=(Infrared,), partial_credit=False),
 })
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "fuzzy.kinematics": (
+        "A differential-drive robot moves forward at the mean of its rim speeds and turns at their "
+        "difference over the wheel base b; integrate that over dt from the current heading.",
+        "The corrected eq. (3) divides by b, not b/2 or 2b: spinning at V_R = −V_L = 0.1 m/s with "
+        "b = 0.36 m turns 0.556 rad in 1 s. Do not wrap θ, and accept (M, 3) poses too.",
+    ),
+    "fuzzy.memberships": (
+        "Each triangle peaks (1) at its centre and falls linearly to 0 at the neighbouring centres, "
+        "so at any x only two neighbouring sets are non-zero and they sum to 1.",
+        "The first and last sets are shoulders: they stay 1 beyond their centre instead of falling. "
+        "The output gains a last axis of length K, whatever the shape of x.",
+    ),
+    "fuzzy.sugeno": (
+        "Zero-order Sugeno: each of the 25 rules fires with the product of its e and de memberships "
+        "and votes its singleton from Table II; the output is the firing-weighted mean of the votes.",
+        "Read Table II the right way round (row: de, column: e) and use the product, not the "
+        "minimum, for AND: at the set centres both agree, between them they do not.",
+    ),
+    "fuzzy.pid": (
+        "Discretise eq. (6) per period: proportional on the error, the integral as a running sum of "
+        "error × period, the derivative as the change of error over one period.",
+        "Start fresh (zero integral, no previous error: no derivative kick on the first sample), "
+        "clip the output to ±limit but keep integrating: this PID has no anti-windup.",
+    ),
+    "fuzzy.ir_distance": (
+        "Fig. 7's curve is a hyperbola: the distance is the sensor constant divided by the voltage, "
+        "minus an offset (k = 0.3309 V m, d0 = 0.02727 m).",
+        "The ranger only measures 10-80 cm: clip the distance to that range (a voltage ≤ 0 reads as "
+        "the far end), keep the input's shape, and reject NaN or infinite voltages with ValueError.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402
+
+EXERCISES = with_hints(EXERCISES, HINTS)

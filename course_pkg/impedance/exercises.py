@@ -171,3 +171,47 @@ EXERCISES = with_grading(EXERCISES, {
     "impedance.weight_training_load": dict(partial_credit=False),
     "impedance.spring_load": dict(partial_credit=False),
 })
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "impedance.regressor": (
+        "Eq. (3) writes the arm's torque as Λ φ: each column of Λ is what multiplies one parameter "
+        "of φ. Derive each column from the two-link dynamics rather than copying the printed matrix.",
+        "The paper prints two errata here: Λ2's second row has θ̈1 + θ̈1 where θ̈1 + θ̈2 belongs, "
+        "and Λ6 uses sin θ̇1 where the friction term is sign-like in θ̇1. Check your columns at θ2 = 0.",
+    ),
+    "impedance.least_squares": (
+        "Stack the regressor rows of every sample into A and the torques into b; φ̂ minimises "
+        "‖A φ − b‖², the normal equations of eq. (5).",
+        "A that does not have full column rank (too few or too similar samples) has no unique "
+        "answer: raise ValueError, and also when b does not have one entry per row of A.",
+    ),
+    "impedance.observer_step": (
+        "Integration by parts moves the derivative off θ̈: the observer integrates the momentum's "
+        "known terms and compares with the measured momentum, so no acceleration is needed (eqs. 8, 10-12).",
+        "One step advances the state by dt with the terms evaluated at the current sample; the "
+        "estimate is Ko times the momentum mismatch. At θ2 = 0 the inertia's time derivative vanishes.",
+    ),
+    "impedance.contact_force": (
+        "The disturbance torque and the handle force are related by τ = Jᵀ F (the static duality), "
+        "so eq. (9) solves that 2 x 2 system for F.",
+        "Near θ2 = 0 (|sin θ2| < 0.05) Jᵀ is singular: only the force across the straight arm is seen, "
+        "from τ1 over the arm's full length. A folded arm (θ2 near π) is a ValueError.",
+    ),
+    "impedance.weight_training_load": (
+        "The mass is set by the force limit (its weight M g is F̂); the height by the energy limit "
+        "(lifting M g by h stores M g h), unless the user's range ĥ is smaller.",
+        "The printed 'otherwise' branch is corrected: h is the smaller of Ê/F̂ and ĥ. "
+        "Non-positive limits are bad input (ValueError).",
+    ),
+    "impedance.spring_load": (
+        "A spring k compressed by Δx pushes back with k Δx and stores k Δx² / 2: set both to the "
+        "user's limits F̂ and Ê and solve for k and Δx.",
+        "If the stroke that solves both, 2Ê/F̂, exceeds the range Δx̂, the range binds: stroke Δx̂, "
+        "stiffness from the force limit alone.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402
+
+EXERCISES = with_hints(EXERCISES, HINTS)

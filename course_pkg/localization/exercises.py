@@ -222,3 +222,59 @@ EXERCISES = with_grading(EXERCISES, {
         same_step=(_resampling.rsr_counts_vectorised, _resampling.rsr_resample), key_cases=_RESAMPLING_KEY),
     "localization.particle_weights": dict(key_cases=("far", "two lines", "only α", "random")),
 })
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "localization.abd_threshold": (
+        "Eq. (4): the largest gap between neighbouring beams on a surface seen at the grazing angle "
+        "λ grows with the range, r_n sin Δα / sin(λ − Δα), plus three range standard deviations.",
+        "Δα is the beam spacing and λ the chapter's grazing angle (in radians); a negative range "
+        "or λ ≤ Δα is bad input (ValueError).",
+    ),
+    "localization.abd_clustering": (
+        "Walk the scan once: a new cluster starts where the distance between consecutive points "
+        "reaches (≥) the threshold of eq. (4) computed at the earlier beam's range.",
+        "Labels count from 0 and only ever go up by one at a break. Compare the distance between "
+        "the two points (eq. 3), not the difference of ranges: a grazing wall changes both.",
+    ),
+    "localization.iepf_split": (
+        "Iterative End-Point Fit: join the first and last points, find the point farthest from that "
+        "line; if it is farther than the threshold, split there and repeat on both halves.",
+        "Segments share their split point and are listed in order along the scan as inclusive index "
+        "ranges; a cluster that is straight enough stays one segment.",
+    ),
+    "localization.line_fit": (
+        "Fit the line in normal form x cos α + y sin α = ρ that minimises the squared perpendicular "
+        "distances: α comes from the centred second moments, ρ from the centroid (eqs. 5-8).",
+        "The printed eqs. use a plain atan and no sign fix: use the two-argument arctangent and turn "
+        "the line so ρ ≥ 0 (add π to α when ρ < 0). Test on a vertical and a 45° line.",
+    ),
+    "localization.systematic_resampling": (
+        "One random offset u places N equally spaced pointers (u + i)/N on the cumulative sum of the "
+        "weights; particle i gets as many offspring as pointers fall in its slice.",
+        "Normalise the weights first (they need not sum to 1), and count with integers; the "
+        "counts always add up to N.",
+    ),
+    "localization.residual_resampling": (
+        "First give particle i ⌊N w_i⌋ offspring for sure; the R left over are drawn from the "
+        "residuals N w_i − ⌊N w_i⌋, normalised, one uniform each.",
+        "Use the first R of the given uniforms, in order, on the cumulative residuals (multinomial). "
+        "Normalise unnormalised weights first; the counts add up to N.",
+    ),
+    "localization.rsr_resampling": (
+        "Residual-systematic resampling is one pass: carry a pointer U that starts at u/N; each "
+        "particle's count is how many steps of 1/N its weight covers beyond U.",
+        "After particle i the pointer moves on by its count over N minus its weight (Bolić's "
+        "recursion); counts are integers that add up to N, weights normalised first.",
+    ),
+    "localization.particle_weights": (
+        "A particle's weight is the likelihood of the measured lines given the lines it predicts: a "
+        "Gaussian in the range difference Δρ and one in the angle difference Δα, multiplied over lines.",
+        "The printed eq. (9) drops the α factor, so heading errors go unseen: keep both. Wrap Δα "
+        "into (−π, π], sum logs rather than multiplying small numbers, and normalise at the end.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402
+
+EXERCISES = with_hints(EXERCISES, HINTS)

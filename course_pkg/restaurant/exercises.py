@@ -444,3 +444,47 @@ EXERCISES = with_grading(EXERCISES, {
                                             "safety margin", "the floor", "random")),
     "restaurant.action_transition": dict(same_step=(next_state,), key_cases=("→", "random")),
 })
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "restaurant.dijkstra": (
+        "Dijkstra: repeatedly take the unfinished vertex with the smallest tentative distance, mark "
+        "it final, and relax its outgoing edges (a shorter way to a neighbour replaces the old one).",
+        "A distance is final when its vertex leaves the queue, not when first reached (a long direct "
+        "edge can lose to a detour). weights[u, v] is u → v only, 0 means no edge, ∞ if unreachable.",
+    ),
+    "restaurant.shortest_path": (
+        "previous[v] is the vertex before v on the best path: walk back from the target until the "
+        "marker −1, then reverse the list so the source comes first.",
+        "−1 marks both the source and unreachable vertices, so an unreachable target gives just "
+        "[target]. A target outside the vertices, or a previous[] with a cycle, is bad input.",
+    ),
+    "restaurant.kld_sample_size": (
+        "Table I, line 16: the number of particles that keeps the K-L error below ε with probability "
+        "1 − δ, the Wilson-Hilferty approximation of a χ² quantile with k − 1 degrees of freedom.",
+        "Use (k − 1) everywhere the formula has it, the cube of the bracket, and the upper quantile "
+        "z_{1−δ} of the standard normal (positive for small δ). k ≤ 1 is outside the formula: see the text.",
+    ),
+    "restaurant.auction": (
+        "One round of the market: tasks are sold in order of priority (rank 0 first); for each task "
+        "the free robot with the lowest bid wins it.",
+        "A robot that wins leaves the market for the rest of the round; ties go to the lower robot "
+        "index; with more tasks than robots, some stay unsold. Greedy by priority, not the optimum.",
+    ),
+    "restaurant.dwa_score": (
+        "Table III's cost adds three weighted terms: distance of the rollout's end to the path, to "
+        "the goal, and an obstacle cost from the clearance along the rollout.",
+        "The obstacle term uses the smallest clearance anywhere along the rollout (not at its end), "
+        "less the robot's radius and the wall's half thickness; below the safety margin the cost is infinite.",
+    ),
+    "restaurant.action_transition": (
+        "actionlib's server goal is a state machine: each (state, event) pair has at most one next "
+        "state, e.g. PENDING + accept → ACTIVE; look at the transitions of the chapter's figure.",
+        "Some events are legal only in some states (a cancel request while RECALLING is pending leads "
+        "to PREEMPTING on accept); unknown names or an illegal transition are ValueError.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402
+
+EXERCISES = with_hints(EXERCISES, HINTS)

@@ -147,3 +147,47 @@ EXERCISES = with_grading(EXERCISES, {
     "shaping.robust_multimode": dict(same_step=(robust_shaper, convolve_shapers)),
     "shaping.shaped_derivative": dict(same_step=(shape,)),
 })
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "shaping.zv_shaper": (
+        "Two impulses cancel a mode when the second, half a damped period later, is scaled by the "
+        "decay K = exp(−ζπ/√(1 − ζ²)) of one half-cycle; amplitudes [1, K]/(1 + K) sum to 1.",
+        "Half a damped period uses the damped frequency ω_d = ω_n √(1 − ζ²), not ω_n: forgetting "
+        "the root moves the second impulse slightly (0.5 s instead of 0.500025 s at 1 Hz, ζ = 0.01).",
+    ),
+    "shaping.fmis_zv": (
+        "Eq. (26) spreads the ZV idea over N impulses: N is the largest integer strictly below "
+        "2 dT/dt, amplitudes fall geometrically by K per impulse, normalised to sum to 1.",
+        "The impulses are 2 dT/N apart and K uses N: K = exp(−2ζπ/(N √(1 − ζ²))). A sampling period "
+        "too coarse to give N ≥ 2 is bad input (ValueError); N = 2 gives back ZV.",
+    ),
+    "shaping.residual_vibration": (
+        "Each impulse starts a decaying oscillation; add them as phasors (the C and S sums of "
+        "eqs. 20-22) and divide by the vibration one unit impulse would leave.",
+        "Weigh each impulse by exp(ζ ω t_i) and rotate it by ω √(1 − ζ²) t_i, then scale by "
+        "exp(−ζ ω t_N) at the last impulse; ω may be an array (a sensitivity curve).",
+    ),
+    "shaping.robust_multimode": (
+        "Convolving shapers multiplies their vibration curves: R_T + 1 ZV shapers convolved for one "
+        "mode make it robust (R_T = 1 is ZVD); then convolve the shapers of all modes.",
+        "Convolution of impulse trains: every pair of impulses gives one at the sum of the times "
+        "with the product of the amplitudes. Merge impulses at the same time (within 1e-9 s).",
+    ),
+    "shaping.shaped_derivative": (
+        "Eq. (32): shaping a derivative is a convolution of the sampled signal with the shaper's "
+        "impulses, each delayed by its time (a whole number of samples) and scaled by its amplitude.",
+        "Keep the signal's length: before the first sample hold its first value, after the last its "
+        "last value. The identity shaper must give the signal back unchanged.",
+    ),
+    "shaping.poles_from_companion": (
+        "The denominator's roots are the eigenvalues of its companion matrix (eqs. 14-15); map each "
+        "z-domain pole to continuous time with s = ln(z)/dt.",
+        "From s = −ζω_n ± jω_n√(1 − ζ²): ω_n = |s| and ζ = −Re(s)/|s| (eq. 16); return ω_n in Hz, one "
+        "pole per complex pair (positive imaginary part), sorted by frequency.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402
+
+EXERCISES = with_hints(EXERCISES, HINTS)

@@ -35,3 +35,23 @@ EXERCISES = [
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"tools": [e.id for e in EXERCISES]}
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "tools.forward_kinematics": (
+        "The hand is the tip of two links laid end to end: the first at angle θ1 from the x axis, "
+        "the second at θ1 + θ2 (θ2 is measured from the first link, not from x).",
+        "Check your answer on the stretched arm (θ = 0 gives [l1 + l2, 0]) and the folded one "
+        "(θ2 = π gives [l1 − l2, 0]); lengths that are not positive are bad input (ValueError).",
+    ),
+    "tools.jacobian": (
+        "Column j of the Jacobian is how [x, y] changes when θj alone changes: differentiate each "
+        "coordinate of the forward kinematics with respect to θ1, then θ2.",
+        "θ1 moves both links, θ2 only the second: the second column contains l2 terms only. "
+        "Compare with finite differences of your forward_kinematics at a few angles.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402  (after EXERCISES, as the table names them)
+
+EXERCISES = with_hints(EXERCISES, HINTS)

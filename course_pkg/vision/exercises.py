@@ -231,3 +231,47 @@ EXERCISES = with_grading(EXERCISES, {
                                key_cases=("θh = 0", "waist turned", "nearly straight down", "random")),
     "vision.dls_step": dict(same_step=(_ik.dls_step,), key_cases=("λ = 1", "singular", "6 x 7", "random")),
 })
+
+# What hint() says, first hint first: the idea, never the code.
+HINTS = {
+    "vision.ratio_test": (
+        "Eq. (14) keeps a match when its nearest neighbour is clearly better than the second: the "
+        "ratio d1/d2 must be strictly below the threshold (0.8 by default).",
+        "A ratio exactly at the threshold is rejected; two identical neighbours (d1 = d2 = 0) are "
+        "ambiguous, but d1 = 0 < d2 is a sure match. Rows not sorted (d1 > d2) are bad input.",
+    ),
+    "vision.blue_mark_mask": (
+        "Convert RGB to HSV on OpenCV's scale (H in 0-179) and keep the pixels inside the paper's "
+        "range for the blue marks: 255 inside, 0 outside.",
+        "Then open the mask: a 3 x 3 erosion removes isolated pixels, the dilation after it grows "
+        "the surviving marks back. Mind the channel order (RGB, not BGR).",
+    ),
+    "vision.centroid": (
+        "The centroid is the first moments over the zeroth: x̄ = m10/m00 (columns), ȳ = m01/m00 "
+        "(rows), each pixel weighted by its grey level (eqs. 20-21, corrected).",
+        "x goes with the column index and y with the row (the reverse of numpy's [row, column] "
+        "order); a uniform weight on a diagonal must give its middle.",
+    ),
+    "vision.deproject": (
+        "The pinhole model backwards: a pixel (u, v) at depth Z sits at X = (u − c_x) Z / f_x, "
+        "Y = (v − c_y) Z / f_y in the camera frame.",
+        "A pixel at the principal point lies on the optical axis (X = Y = 0); work on all N pixels "
+        "at once and return (N, 3).",
+    ),
+    "vision.camera_pose": (
+        "Chain the homogeneous transforms of eq. (22) in order, base first: the waist rotation, "
+        "the four DH links of Table I (the last one with the head angle θh), then the image frame.",
+        "Each DH link is a rotation about z, a shift along z, a shift along x, then a rotation "
+        "about x; Table I is printed with an erratum the chapter corrects.",
+    ),
+    "vision.dls_step": (
+        "Damped least squares: Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e, the step that trades a small error "
+        "against a small joint motion.",
+        "Near a singularity the damping keeps the step finite; the identity has the size of the "
+        "task (rows of J), and e must have that size too.",
+    ),
+}
+
+from course_pkg.checker import with_hints  # noqa: E402
+
+EXERCISES = with_hints(EXERCISES, HINTS)
