@@ -16,6 +16,7 @@ import inspect
 import textwrap
 
 from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
+from course_pkg.checker.exercise import MAX_LINE, _cut
 from course_pkg.checker.exercise import (PUBLIC_SEED, STATUS_MARKS, Case, Exercise, ExerciseResult, Outcome,
                                          evaluate, run_checks, with_grading, with_hints)
 from course_pkg.checker.values import code, describe
@@ -100,7 +101,7 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
     expected = exercise.expected(case)
     answer = f"raises ValueError ({expected.message})" if expected.error else describe(expected.value)
     lines.append(f"{exercise.function}({', '.join(names)})")
-    lines.append(f"# the answer: {answer}")
+    lines.append(_cut(" ".join(f"# the answer: {answer}".split()), MAX_LINE))
     print("\n".join(lines))
     return case.args
 

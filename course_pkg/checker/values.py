@@ -76,6 +76,8 @@ def code(value) -> str:
         dtype = value.dtype.name
         default = {"f": "float64", "i": "int64", "b": "bool"}.get(value.dtype.kind)
         suffix = "" if dtype == default else f", dtype=np.{dtype}"
+        if value.size == 0:                      # np.array([]) would lose the shape (0, 2)
+            return f"np.zeros({value.shape}" + ("" if dtype == "float64" else f", dtype=np.{dtype}") + ")"
         return f"np.array({body}{suffix})"
     if isinstance(value, (bool, np.bool_)):
         return repr(bool(value))
@@ -179,7 +181,8 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9, where: str
             return f"got {describe(float(got))}{at} where the answer is finite ({describe(float(expected))})"
         if not np.isclose(float(got), float(expected), rtol=rtol, atol=atol):
             e_text, g_text = describe_pair(float(expected), float(got))
-            return f"expected {e_text}{at}, got {g_text}"
+            # inside a tuple the values are printed already: say only where and what
+            return f"{where} is {g_text} instead of {e_text}" if where else f"expected {e_text}, got {g_text}"
         return None
     if isinstance(expected, (tuple, list)):
         if not isinstance(got, (tuple, list)):
