@@ -209,6 +209,7 @@ def test_check_all_on_a_half_done_notebook():
     assert "tools.forward_kinematics" in lines[2] and "passed" in lines[2] and lines[2].endswith("2 / 2")
     assert "not attempted" in lines[3] and lines[3].endswith("0 / 2")
     assert lines[-1].startswith("total") and lines[-1].endswith("2 / 4")
+    assert repr(results) == "<2 exercises checked: 2 / 4 points>"
 
 
 def test_check_all_finds_the_notebook_and_marks_wrong_and_missing_functions():
@@ -251,15 +252,17 @@ def test_check_all_without_any_exercise_function_says_so():
 def test_every_exercise_has_two_different_hints_and_no_code(exercise_id):
     exercise = get_exercise(exercise_id)
     assert len(exercise.hints) >= 2
-    first, _ = _printed(hint, exercise_id)
-    second, _ = _printed(hint, exercise_id, 2)
+    returned, first = _printed(hint, exercise_id)
+    _, second = _printed(hint, exercise_id, 2)
+    assert returned is None                          # printed once in a notebook, not echoed
     assert first != second and exercise.hints[0] != exercise.hints[1]
+    assert " ".join(first.split()).endswith(" ".join(exercise.hints[0].split()))
     assert first.startswith(f"Hint 1 of {len(exercise.hints)} for {exercise_id}:")
     for text in exercise.hints:
         assert not re.search(r"\bdef \w+\(|\bnp\.|\bimport |\blambda\b|range\(|\w+\[\w*:\w*\]", text), text
         assert len(text) >= 60                      # an idea, not a word
     assert all(len(line) <= 76 for line in (first + "\n" + second).splitlines())
-    beyond, _ = _printed(hint, exercise_id, len(exercise.hints) + 1)
+    _, beyond = _printed(hint, exercise_id, len(exercise.hints) + 1)
     assert "is the last" in " ".join(beyond.split())
     with pytest.raises(ValueError, match="n must be a hint number"):
         hint(exercise_id, 0)
@@ -272,6 +275,10 @@ def test_an_exercise_without_hints_says_so_plainly():
 
     bare = dataclasses.replace(get_exercise("tools.jacobian"), hints=())
     assert bare.hints == ()
+    from unittest import mock
+    with mock.patch("course_pkg.checker.get_exercise", return_value=bare):
+        _, text = _printed(hint, "tools.jacobian")
+    assert text.startswith("tools.jacobian has no hints yet")
     with pytest.raises(ValueError, match="hints for unknown exercises"):
         exercise_module.with_hints([bare], {"tools.nope": ("a", "b")})
     with pytest.raises(ValueError, match="tuple of non-empty strings"):

@@ -110,9 +110,9 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
 HINT_WIDTH = 76
 
 
-def hint(exercise_id: str, n: int = 1) -> str:
-    """Print and return hint ``n`` (1 first, 2 the next) of ``exercise_id``: the idea to use, never
-    the code."""
+def hint(exercise_id: str, n: int = 1) -> None:
+    """Print hint ``n`` (1 first, 2 the next) of ``exercise_id``: the idea to use, never the code
+    (the texts are the exercise's ``hints``). Returns nothing, so a notebook shows it once."""
     exercise = get_exercise(exercise_id)
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"n must be a hint number 1, 2, ..., got {n!r}")
@@ -122,9 +122,7 @@ def hint(exercise_id: str, n: int = 1) -> str:
         text = f"{exercise_id} has {len(exercise.hints)} hint(s); hint({exercise_id!r}, {len(exercise.hints)}) is the last."
     else:
         text = f"Hint {n} of {len(exercise.hints)} for {exercise_id}: {exercise.hints[n - 1]}"
-    text = textwrap.fill(text, HINT_WIDTH)
-    print(text)
-    return text
+    print(textwrap.fill(text, HINT_WIDTH))
 
 
 def _guess_notebook(namespace: dict) -> str:
@@ -139,8 +137,9 @@ def _guess_notebook(namespace: dict) -> str:
     return best
 
 
-#: Widths of the columns of :func:`check_all`'s table (exercise, status, points).
-_TABLE_WIDTHS = (44, 28, 13)
+#: Widths of the status and points columns of :func:`check_all`'s table (the exercise column is
+#: as wide as the longest id, at most 44): 75 characters for the chapters' ids, the book's column.
+_TABLE_WIDTHS = (27, 10)
 
 
 def check_all(notebook: str | None = None, *, namespace: dict | None = None, seed: int = PUBLIC_SEED) -> list:
@@ -164,7 +163,8 @@ def check_all(notebook: str | None = None, *, namespace: dict | None = None, see
                                           f"not attempted yet: {exercise.function}() is not defined"))
         else:
             results.append(run_checks(exercise, func, seed=seed, watch=True))
-    w_id, w_status, w_points = _TABLE_WIDTHS
+    w_status, w_points = _TABLE_WIDTHS
+    w_id = min(max([len("exercise")] + [len(r.id) for r in results]), 44)
     rule = "-" * (w_id + w_status + w_points + 4)
     lines = [f"{'exercise':<{w_id}}  {'status':<{w_status}}  {'points':>{w_points}}", rule]
     for r in results:
@@ -176,4 +176,16 @@ def check_all(notebook: str | None = None, *, namespace: dict | None = None, see
     total, best = sum(r.points for r in results), sum(r.max_points for r in results)
     lines += [rule, f"{'total':<{w_id}}  {'':<{w_status}}  {f'{total:g} / {best:g}':>{w_points}}"]
     print("\n".join(lines))
-    return results
+    return CheckResults(results)
+
+
+class CheckResults(list):
+    """The :class:`ExerciseResult` of each exercise, as :func:`check_all` returns them; shown in a
+    notebook as one line (the table is printed already)."""
+
+    def __repr__(self) -> str:
+        total, best = sum(r.points for r in self), sum(r.max_points for r in self)
+        return f"<{len(self)} exercises checked: {total:g} / {best:g} points>"
+
+    def _repr_pretty_(self, printer, cycle):
+        printer.text(repr(self))
