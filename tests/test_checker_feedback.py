@@ -67,7 +67,8 @@ def test_show_case_prints_code_that_gives_back_every_case(exercise_id):
     for n, case in enumerate(cases, start=1):
         args, text = _printed(show_case, exercise_id, n)
         assert args is case.args or _same(args, case.args)
-        assert f"case {n} of {len(cases)} ({case.label})" in text.splitlines()[0]
+        head = " ".join(ln.lstrip("# ") for ln in text.splitlines() if ln.startswith("#"))
+        assert f"case {n} of {len(cases)} ({' '.join(case.label.split())})" in head
         rebuilt = _rebuilt_args(exercise, text)
         assert _same(rebuilt, case.args), (n, text)
 

@@ -96,7 +96,8 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
     case = cases[n - 1]
     names = exercise.argument_names()
     names = [names[i] if i < len(names) else f"arg{i + 1}" for i in range(len(case.args))]
-    lines = [f"# {exercise_id}, case {n} of {len(cases)} ({case.label})"]
+    lines = textwrap.wrap(f"{exercise_id}, case {n} of {len(cases)} ({case.label})", HINT_WIDTH - 2,
+                          initial_indent="# ", subsequent_indent="#   ")
     lines += [f"{name} = {code(arg)}" for name, arg in zip(names, case.args)]
     expected = exercise.expected(case)
     answer = f"raises ValueError ({expected.message})" if expected.error else describe(expected.value)

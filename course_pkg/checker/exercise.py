@@ -465,7 +465,7 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
     lines = [f"{len(failures)} of {n} cases failed" + "".join(f"; {note}" for note in notes)] \
         if listed or not hits else []
     if lines and len(lines[0]) > MAX_LINE:           # the notes on lines of their own
-        lines = [f"{len(failures)} of {n} cases failed:"] + [_cut(f"  ({note})", MAX_LINE) for note in notes]
+        lines = [f"{len(failures)} of {n} cases failed:"] + [_cut(f"  {note}", MAX_LINE) for note in notes]
     if listed:
         lines.append(_cut(f"(show_case({exercise.id!r}, n) prints case n in full, to rerun it)", MAX_LINE))
     lines += ["  " + f for f in listed]

@@ -10,6 +10,8 @@ import numpy as np
 from course_pkg.checker.wire import Unsupported
 
 _MAX_TEXT = 160
+#: Arrays printed as code (:func:`code`) wrap at this width (the book's code column).
+CODE_WIDTH = 76
 
 
 def describe(value, precision: int = 4) -> str:
@@ -68,8 +70,8 @@ def code(value) -> str:
     """``value`` as Python a student can paste and run (``np`` being numpy), in full: every element
     of an array, every float with the digits that give back the same double."""
     if isinstance(value, np.ndarray):
-        with np.printoptions(threshold=sys.maxsize, floatmode="unique", linewidth=100):
-            body = np.array2string(value, separator=", ", max_line_width=100,
+        with np.printoptions(threshold=sys.maxsize, floatmode="unique", linewidth=CODE_WIDTH):
+            body = np.array2string(value, separator=", ", max_line_width=CODE_WIDTH,
                                    formatter={"float_kind": _float_code} if value.dtype.kind == "f" else None)
         if value.ndim == 0:
             body = code(value.item())
