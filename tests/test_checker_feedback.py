@@ -71,6 +71,7 @@ def test_show_case_prints_code_that_gives_back_every_case(exercise_id):
         assert f"case {n} of {len(cases)} ({' '.join(case.label.split())})" in head
         rebuilt = _rebuilt_args(exercise, text)
         assert _same(rebuilt, case.args), (n, text)
+        assert all(len(line) <= 76 for line in text.splitlines()), text      # the book's code column
 
 
 @pytest.mark.parametrize("exercise_id", ["tools.forward_kinematics", "shaping.zv_shaper", "restaurant.dijkstra",

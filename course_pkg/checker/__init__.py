@@ -98,17 +98,36 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
     names = [names[i] if i < len(names) else f"arg{i + 1}" for i in range(len(case.args))]
     lines = textwrap.wrap(f"{exercise_id}, case {n} of {len(cases)} ({case.label})", HINT_WIDTH - 2,
                           initial_indent="# ", subsequent_indent="#   ")
-    lines += [f"{name} = {code(arg)}" for name, arg in zip(names, case.args)]
+    lines += [_wrap_code(f"{name} = {code(arg)}") for name, arg in zip(names, case.args)]
     expected = exercise.expected(case)
     answer = f"raises ValueError ({expected.message})" if expected.error else describe(expected.value)
     lines.append(f"{exercise.function}({', '.join(names)})")
-    lines.append(_cut(" ".join(f"# the answer: {answer}".split()), MAX_LINE))
+    lines += textwrap.wrap(_cut(" ".join(f"the answer: {answer}".split()), MAX_LINE), HINT_WIDTH - 2,
+                           initial_indent="# ", subsequent_indent="#   ")
     print("\n".join(lines))
     return case.args
 
 
 #: The width hints are wrapped to (the book's code column).
 HINT_WIDTH = 76
+
+
+def _wrap_code(text: str, width: int = HINT_WIDTH) -> str:
+    """``text`` (one assignment) with its long lines broken after ", " (inside brackets a line may
+    break there), or unchanged if the broken form would not compile."""
+    out = []
+    for line in text.splitlines():
+        while len(line) > width and ", " in line[:width]:
+            cut = line.rindex(", ", 0, width) + 1
+            out.append(line[:cut])
+            line = "    " + line[cut + 1:]
+        out.append(line)
+    wrapped = "\n".join(out)
+    try:
+        compile(wrapped, "<case>", "exec")
+    except SyntaxError:
+        return text
+    return wrapped
 
 
 def hint(exercise_id: str, n: int = 1) -> None:
