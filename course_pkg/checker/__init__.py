@@ -12,12 +12,18 @@ expected values in its own process, on inputs drawn from a seed the notebook nev
 
 from __future__ import annotations
 
+import inspect
+import textwrap
+
 from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS, chapter_module
-from course_pkg.checker.exercise import (PUBLIC_SEED, Case, Exercise, ExerciseResult, Outcome, evaluate,
-                                         run_checks, with_grading)
+from course_pkg.checker.exercise import MAX_LINE, _cut
+from course_pkg.checker.exercise import (PUBLIC_SEED, STATUS_MARKS, Case, Exercise, ExerciseResult, Outcome,
+                                         evaluate, run_checks, with_grading, with_hints)
+from course_pkg.checker.values import code, describe
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
-           "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading"]
+           "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading", "with_hints",
+           "show_case", "hint", "check_all"]
 
 
 def _chapter_module(chapter: str):
@@ -77,3 +83,129 @@ def check(exercise_id: str, func, *, seed: int = PUBLIC_SEED) -> None:
     """
     result = run_checks(get_exercise(exercise_id), func, seed=seed, watch=True)
     print(result.format())
+
+
+def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
+    """Print case ``n`` (1-based, as the failure lines number them) of ``exercise_id`` in full, as
+    code a student can paste to rerun it, and return its arguments: ``f(*show_case(...))`` calls
+    ``f`` on exactly what :func:`check` gave it (the same seeded cases)."""
+    exercise = get_exercise(exercise_id)
+    cases = exercise.cases(seed)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= len(cases):
+        raise ValueError(f"n must be a case number from 1 to {len(cases)}, got {n!r}")
+    case = cases[n - 1]
+    names = exercise.argument_names()
+    names = [names[i] if i < len(names) else f"arg{i + 1}" for i in range(len(case.args))]
+    lines = textwrap.wrap(f"{exercise_id}, case {n} of {len(cases)} ({case.label})", HINT_WIDTH - 2,
+                          initial_indent="# ", subsequent_indent="#   ")
+    lines += [_wrap_code(f"{name} = {code(arg)}") for name, arg in zip(names, case.args)]
+    expected = exercise.expected(case)
+    answer = f"raises ValueError ({expected.message})" if expected.error else describe(expected.value)
+    lines.append(f"{exercise.function}({', '.join(names)})")
+    lines += textwrap.wrap(_cut(" ".join(f"the answer: {answer}".split()), MAX_LINE), HINT_WIDTH - 2,
+                           initial_indent="# ", subsequent_indent="#   ")
+    print("\n".join(lines))
+    return case.args
+
+
+#: The width hints are wrapped to (the book's code column).
+HINT_WIDTH = 76
+
+
+def _wrap_code(text: str, width: int = HINT_WIDTH) -> str:
+    """``text`` (one assignment) with its long lines broken after ", " (inside brackets a line may
+    break there), or unchanged if the broken form would not compile."""
+    out = []
+    for line in text.splitlines():
+        while len(line) > width and ", " in line[:width]:
+            cut = line.rindex(", ", 0, width) + 1
+            out.append(line[:cut])
+            line = "    " + line[cut + 1:]
+        out.append(line)
+    wrapped = "\n".join(out)
+    try:
+        compile(wrapped, "<case>", "exec")
+    except SyntaxError:
+        return text
+    return wrapped
+
+
+def hint(exercise_id: str, n: int = 1) -> None:
+    """Print hint ``n`` (1 first, 2 the next) of ``exercise_id``: the idea to use, never the code
+    (the texts are the exercise's ``hints``). Returns nothing, so a notebook shows it once."""
+    exercise = get_exercise(exercise_id)
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"n must be a hint number 1, 2, ..., got {n!r}")
+    if not exercise.hints:
+        text = f"{exercise_id} has no hints yet: reread the exercise's text and the chapter's section it names."
+    elif n > len(exercise.hints):
+        text = f"{exercise_id} has {len(exercise.hints)} hint(s); hint({exercise_id!r}, {len(exercise.hints)}) is the last."
+    else:
+        text = f"Hint {n} of {len(exercise.hints)} for {exercise_id}: {exercise.hints[n - 1]}"
+    print(textwrap.fill(text, HINT_WIDTH))
+
+
+def _guess_notebook(namespace: dict) -> str:
+    """The exercise notebook most of whose functions ``namespace`` defines."""
+    best, best_count = None, 0
+    for notebook in notebook_ids():
+        count = sum(callable(namespace.get(e.function)) for e in notebook_exercises(notebook))
+        if count > best_count:
+            best, best_count = notebook, count
+    if best is None:
+        raise ValueError("check_all found none of the exercises' functions here: pass notebook=, e.g. 'tools'")
+    return best
+
+
+#: Widths of the status and points columns of :func:`check_all`'s table (the exercise column is
+#: as wide as the longest id, at most 44): 75 characters for the chapters' ids, the book's column.
+_TABLE_WIDTHS = (27, 10)
+
+
+def check_all(notebook: str | None = None, *, namespace: dict | None = None, seed: int = PUBLIC_SEED) -> list:
+    """Check every exercise of an exercise notebook and print one table: exercise, status, points.
+
+    The functions are looked up by name in ``namespace`` (default: the caller's globals, i.e. the
+    notebook's), so call it in the notebook's last cell; a function not defined there, or still
+    raising ``NotImplementedError``, is "not attempted". ``notebook`` defaults to the notebook
+    most of whose functions are defined. Returns the :class:`ExerciseResult` of each exercise.
+    """
+    if namespace is None:
+        namespace = inspect.currentframe().f_back.f_globals
+    if not isinstance(namespace, dict):
+        raise ValueError(f"namespace must be a dict of names, got {type(namespace).__name__}")
+    notebook = notebook or _guess_notebook(namespace)
+    results = []
+    for exercise in notebook_exercises(notebook):
+        func = namespace.get(exercise.function)
+        if func is None:
+            results.append(ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
+                                          f"not attempted yet: {exercise.function}() is not defined"))
+        else:
+            results.append(run_checks(exercise, func, seed=seed, watch=True))
+    w_status, w_points = _TABLE_WIDTHS
+    w_id = min(max([len("exercise")] + [len(r.id) for r in results]), 44)
+    rule = "-" * (w_id + w_status + w_points + 4)
+    lines = [f"{'exercise':<{w_id}}  {'status':<{w_status}}  {'points':>{w_points}}", rule]
+    for r in results:
+        status = STATUS_MARKS[r.status].lower()
+        if r.status == "failed":
+            status += f" ({r.n_cases - r.n_passed} of {r.n_cases} cases)"
+        lines.append(f"{r.id[:w_id]:<{w_id}}  {status[:w_status]:<{w_status}}  "
+                     f"{f'{r.points:g} / {r.max_points:g}':>{w_points}}")
+    total, best = sum(r.points for r in results), sum(r.max_points for r in results)
+    lines += [rule, f"{'total':<{w_id}}  {'':<{w_status}}  {f'{total:g} / {best:g}':>{w_points}}"]
+    print("\n".join(lines))
+    return CheckResults(results)
+
+
+class CheckResults(list):
+    """The :class:`ExerciseResult` of each exercise, as :func:`check_all` returns them; shown in a
+    notebook as one line (the table is printed already)."""
+
+    def __repr__(self) -> str:
+        total, best = sum(r.points for r in self), sum(r.max_points for r in self)
+        return f"<{len(self)} exercises checked: {total:g} / {best:g} points>"
+
+    def _repr_pretty_(self, printer, cycle):
+        printer.text(repr(self))
