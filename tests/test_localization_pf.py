@@ -151,4 +151,4 @@ def test_particle_weights_exercise_teaches_the_corrected_weight():
             raise ValueError("angle_var must be positive")
         return particle_weights(obs[:, 0], pred[:, :, 0].reshape(len(pred), len(obs)), range_var)
     res = run_checks(ex, rho_only, seed=123)
-    assert res.status == "failed" and "only α tells them apart" in res.message
+    assert res.status == "failed" and any("only α tells them apart" in f for f in res.failures)

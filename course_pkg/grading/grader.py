@@ -10,6 +10,8 @@ notebook changes nothing but the student's own answers.
 
 from __future__ import annotations
 
+import dataclasses
+
 import ast
 import hashlib
 import json
@@ -235,7 +237,19 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
     outcomes, tampered = got
     copied = copied_from(_student_source(executed, exercise.function), exercise.function,
                          reference_dumps(exercise.forbidden_functions())) or ""
-    return evaluate(exercise, cases, expected, outcomes, tampered=tampered, copied=copied), run.status
+    return _instructor_message(evaluate(exercise, cases, expected, outcomes, tampered=tampered,
+                                        copied=copied)), run.status
+
+
+def _instructor_message(result: ExerciseResult) -> ExerciseResult:
+    """The report lists every failing case in full. The checker's one line of at most 120
+    characters per case, and its pointer to ``show_case``, are for the student's screen: the
+    grader's cases come from a seed the student's ``show_case`` does not know."""
+    if result.status != "failed" or not result.failures:
+        return result
+    head = [line for line in result.message.splitlines()
+            if not line.startswith(("  case ", "  ... and ", "(show_case("))]
+    return dataclasses.replace(result, message="\n".join(head + ["  " + f for f in result.failures]))
 
 
 class _Grading:
