@@ -8,8 +8,9 @@ import pytest
 from course_pkg.checker import run_checks
 from course_pkg.fuzzy import exercises as fuzzy
 from course_pkg.restaurant import exercises as restaurant
+from course_pkg.vision import exercises as vision
 
-EXERCISES = fuzzy.EXERCISES + restaurant.EXERCISES
+EXERCISES = fuzzy.EXERCISES + restaurant.EXERCISES + vision.EXERCISES
 
 
 @pytest.mark.parametrize("ex", EXERCISES, ids=lambda e: e.id)

@@ -16,24 +16,11 @@ def test_ids_are_the_function_names():
     assert exercises.NOTEBOOKS == {"vision": [e.id for e in EXERCISES]}
 
 
+# The shared promises (the reference passes its own check, labels, bad inputs raise, the seed)
+# are in tests/test_exercise_definitions.py; vision's cases also start with an edge case.
 @pytest.mark.parametrize("ex", EXERCISES, ids=lambda e: e.id)
-@pytest.mark.parametrize("seed", [123, 20261213])
-def test_reference_passes_its_own_check(ex, seed):
-    result = run_checks(ex, ex.reference, seed=seed)
-    assert result.status == "passed", result.message
-
-
-@pytest.mark.parametrize("ex", EXERCISES, ids=lambda e: e.id)
-def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
-    cases = ex.cases(7)
-    labels = [c.label for c in cases]
-    assert labels[0].startswith("edge") and labels[-1].startswith("random")
-    first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
-    assert all(lbl.startswith("random") for lbl in labels[first_random:])
-    for case in cases:
-        raised = ex.expected(case).error == "ValueError"
-        assert raised == case.label.startswith("bad input"), case.label
-    assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])
+def test_cases_start_with_an_edge_case(ex):
+    assert ex.cases(7)[0].label.startswith("edge")
 
 
 def test_a_wrong_ratio_test_fails():
