@@ -74,8 +74,8 @@ def test_show_case_prints_code_that_gives_back_every_case(exercise_id):
         assert all(len(line) <= 76 for line in text.splitlines()), text      # the book's code column
 
 
-@pytest.mark.parametrize("exercise_id", ["tools.forward_kinematics", "shaping.zv_shaper", "restaurant.dijkstra",
-                                         "localization.systematic_resampling", "fuzzy.sugeno", "vision.centroid"])
+@pytest.mark.parametrize("exercise_id", ["tools.forward_kinematics", "shaping.zv_shaper", "restaurant.dijkstra_distances",
+                                         "localization.systematic_counts", "fuzzy.sugeno_output", "vision.centroid"])
 def test_the_printed_case_fed_back_to_a_wrong_function_fails_the_same_way(exercise_id):
     exercise = get_exercise(exercise_id)
     check = run_checks(exercise, _zeros)
@@ -233,8 +233,8 @@ def test_check_all_finds_the_notebook_and_marks_wrong_and_missing_functions():
     results, text = _printed(check_all, namespace=namespace)
     status = {r.id: r.status for r in results}
     assert set(status) == {e.id for e in EXERCISES if e.id.startswith("fuzzy.")}
-    assert status["fuzzy.ir_distance"] == "failed" and status["fuzzy.pid"] == "not_attempted"
-    assert status["fuzzy.memberships"] == "not_attempted" and status["fuzzy.sugeno"] == "not_attempted"
+    assert status["fuzzy.ir_distance"] == "failed" and status["fuzzy.pid_voltages"] == "not_attempted"
+    assert status["fuzzy.triangle_memberships"] == "not_attempted" and status["fuzzy.sugeno_output"] == "not_attempted"
     assert "failed (" in text and all(len(line) <= 100 for line in text.splitlines())
     assert sum(r.points for r in results) == pytest.approx(float(text.splitlines()[-1].split()[-3]))
 

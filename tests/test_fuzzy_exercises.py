@@ -21,25 +21,25 @@ def _failures(result) -> str:
 
 
 def test_ids_and_notebook():
-    assert list(EX) == ["fuzzy.kinematics", "fuzzy.memberships", "fuzzy.sugeno", "fuzzy.pid", "fuzzy.ir_distance"]
+    assert list(EX) == ["fuzzy.kinematics_step", "fuzzy.triangle_memberships", "fuzzy.sugeno_output", "fuzzy.pid_voltages", "fuzzy.ir_distance"]
     assert exercises.NOTEBOOKS == {"fuzzy": list(EX)}
     assert [e.id for e in notebook_exercises("fuzzy")] == list(EX)
-    assert get_exercise("fuzzy.sugeno").function == "sugeno_output"
+    assert get_exercise("fuzzy.sugeno_output").function == "sugeno_output"
 
 
 def test_kinematics_with_h_read_as_half_the_wheel_base_fails_on_the_spin():
-    wrong = run_checks(EX["fuzzy.kinematics"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, b / 2))
+    wrong = run_checks(EX["fuzzy.kinematics_step"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, b / 2))
     assert wrong.status == "failed" and 0 < wrong.points < wrong.max_points
     spin = next(line for line in wrong.failures if "spin in place" in line)
     assert "v_right=0.1, v_left=-0.1, dt=1, wheel_base=0.36" in spin
     assert "expected array([0. , 0. , 0.5556])" in spin and "returned array([0. , 0. , 1.1111])" in spin
-    doubled = run_checks(EX["fuzzy.kinematics"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, 2 * b))
+    doubled = run_checks(EX["fuzzy.kinematics_step"], lambda p, vr, vl, dt, b: kinematics_step(p, vr, vl, dt, 2 * b))
     assert doubled.status == "failed" and "spin in place" in _failures(doubled)
 
 
 def test_the_spin_case_expects_the_corrected_eq_3():
     """θ(k+1) = θ(k) + Δt (V_R − V_L) / b: a spin at ±0.1 m/s on b = 0.36 m turns 0.2/0.36 rad in 1 s."""
-    ex = EX["fuzzy.kinematics"]
+    ex = EX["fuzzy.kinematics_step"]
     spin = next(c for c in ex.cases(1) if c.label.startswith("spin in place"))
     assert ex.expected(spin).value == pytest.approx([0.0, 0.0, 0.2 / 0.36])
 
@@ -48,7 +48,7 @@ def test_sugeno_with_min_instead_of_product_fails():
     def with_min(e, de, e_range, de_range, outputs):
         return SugenoController(e_range=e_range, de_range=de_range, outputs=tuple(outputs), t_norm="min")(e, de)
 
-    result = run_checks(EX["fuzzy.sugeno"], with_min)
+    result = run_checks(EX["fuzzy.sugeno_output"], with_min)
     assert result.status == "failed"
     assert "between centres" in _failures(result) and "expected -0.025, got -0.0666667" in _failures(result)
     # on the set centres one rule fires alone, so the minimum and the product agree there
@@ -63,7 +63,7 @@ def test_sugeno_with_table_ii_transposed_fails_on_the_off_diagonal_pairs():
     def wrong(e, de, e_range, de_range, outputs):
         return SugenoController(e_range=e_range, de_range=de_range, outputs=tuple(outputs), table=transposed)(e, de)
 
-    result = run_checks(EX["fuzzy.sugeno"], wrong)
+    result = run_checks(EX["fuzzy.sugeno_output"], wrong)
     assert result.status == "failed" and "e = ZE, de = NB" in _failures(result)
 
 
@@ -75,7 +75,7 @@ def test_pid_with_anti_windup_or_a_derivative_kick_fails():
         pid = PID(kp, ki, kd, period, limit, anti_windup=True)
         return np.array([pid(float(x)) for x in e])
 
-    result = run_checks(EX["fuzzy.pid"], anti_windup)
+    result = run_checks(EX["fuzzy.pid_voltages"], anti_windup)
     assert result.status == "failed" and "no anti-windup" in _failures(result)
 
     def kick(errors, kp, ki, kd, period, limit):
@@ -85,7 +85,7 @@ def test_pid_with_anti_windup_or_a_derivative_kick_fails():
             u[0] = np.clip(u[0] - kd * e[0] / period, -limit, limit)   # de_0 = e_0 / T
         return u
 
-    result = run_checks(EX["fuzzy.pid"], kick)
+    result = run_checks(EX["fuzzy.pid_voltages"], kick)
     assert result.status == "failed" and "no derivative kick" in _failures(result)
 
 
@@ -98,7 +98,7 @@ def test_memberships_without_shoulders_fail():
         mu[..., -1] = np.where(x > c[-1], 0.0, mu[..., -1])
         return mu
 
-    result = run_checks(EX["fuzzy.memberships"], no_shoulders)
+    result = run_checks(EX["fuzzy.triangle_memberships"], no_shoulders)
     assert result.status == "failed" and "shoulders" in _failures(result)
 
 

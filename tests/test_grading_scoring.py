@@ -123,7 +123,7 @@ def test_same_step_functions_are_forbidden_too():
 def test_the_printed_line_fit_keeps_at_most_a_quarter():
     from course_pkg.localization.features import fit_line_as_printed
 
-    exercise = get_exercise("localization.line_fit")
+    exercise = get_exercise("localization.fit_line")
     result = run_checks(exercise, fit_line_as_printed, watch=True)
     assert exercise.erratum is not None
     assert 0 <= result.points <= ERRATUM_CAP * exercise.points and result.status == "failed"

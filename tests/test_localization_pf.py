@@ -117,9 +117,9 @@ def test_exercise_reference_passes_its_own_check(ex):
 
 def test_exercise_checks_catch_wrong_answers():
     ex = {e.id: e for e in exercises.EXERCISES}
-    assert run_checks(ex["localization.line_fit"], fit_line_as_printed).status == "failed"
+    assert run_checks(ex["localization.fit_line"], fit_line_as_printed).status == "failed"
     from course_pkg.localization.resampling import systematic_counts
-    assert run_checks(ex["localization.residual_resampling"],
+    assert run_checks(ex["localization.residual_counts"],
                       lambda w, u: systematic_counts(w, float(u[0]))).status == "failed"
 
     def no_validation(weights, u):
@@ -127,7 +127,7 @@ def test_exercise_checks_catch_wrong_answers():
         with np.errstate(all="ignore"):
             w = w / w.sum()
             return np.diff(np.clip(np.ceil(len(w) * np.concatenate([[0], np.cumsum(w)]) - u), 0, len(w))).astype(int)
-    res = run_checks(ex["localization.systematic_resampling"], no_validation)
+    res = run_checks(ex["localization.systematic_counts"], no_validation)
     assert res.status == "failed" and "ValueError" in res.message
     assert exercises.NOTEBOOKS == {"localization": [e.id for e in exercises.EXERCISES]}
 

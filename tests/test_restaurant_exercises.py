@@ -25,12 +25,12 @@ def _failures(result) -> str:
 
 
 def test_ids_and_notebook():
-    assert list(EX) == ["restaurant.dijkstra", "restaurant.shortest_path", "restaurant.kld_sample_size",
-                        "restaurant.auction", "restaurant.dwa_score", "restaurant.action_transition"]
+    assert list(EX) == ["restaurant.dijkstra_distances", "restaurant.shortest_path", "restaurant.kld_sample_size",
+                        "restaurant.auction_winners", "restaurant.dwa_score", "restaurant.action_transition"]
     assert all(EX[i].function == i.split(".")[1] for i in ("restaurant.dwa_score", "restaurant.action_transition"))
     assert exercises.NOTEBOOKS == {"restaurant": list(EX)}
     assert [e.id for e in notebook_exercises("restaurant")] == list(EX)
-    assert get_exercise("restaurant.auction").function == "auction_winners"
+    assert get_exercise("restaurant.auction_winners").function == "auction_winners"
     assert EX["restaurant.shortest_path"].reference is shortest_path
     assert EX["restaurant.kld_sample_size"].reference is kld_sample_size
 
@@ -45,7 +45,7 @@ def test_integer_arguments_are_python_ints(ex):
 def test_dijkstra_reference_is_the_package_distances_and_matches_scipy_on_the_random_cases():
     from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
 
-    ex = EX["restaurant.dijkstra"]
+    ex = EX["restaurant.dijkstra_distances"]
     for case in ex.cases(5):
         if case.label.startswith("random"):
             w, s = case.args
@@ -78,7 +78,7 @@ def test_dijkstra_that_fixes_a_distance_when_first_reached_fails_on_the_detour()
                     heapq.heappush(queue, (dist[v], int(v)))
         return dist
 
-    result = run_checks(EX["restaurant.dijkstra"], first_reached)
+    result = run_checks(EX["restaurant.dijkstra_distances"], first_reached)
     assert result.status == "failed" and 0 < result.points < result.max_points
     assert "a long direct edge" in _failures(result) and "expected array([0., 2., 1., 3.])" in _failures(result)
     assert "eq. (1), unit weights" not in _failures(result)           # breadth-first search is right there
@@ -103,11 +103,11 @@ def test_dijkstra_with_zero_as_an_edge_or_the_transposed_matrix_fails():
                     heapq.heappush(queue, (dist[v], v))
         return dist
 
-    result = run_checks(EX["restaurant.dijkstra"], zero_is_an_edge)
+    result = run_checks(EX["restaurant.dijkstra_distances"], zero_is_an_edge)
     assert result.status == "failed" and "0 means no edge" in _failures(result)
     assert "expected array([0., 6., 5.]), returned array([0., 0., 0.])" in _failures(result)
 
-    transposed = run_checks(EX["restaurant.dijkstra"], lambda w, s: exercises.dijkstra_distances(np.asarray(w).T, s))
+    transposed = run_checks(EX["restaurant.dijkstra_distances"], lambda w, s: exercises.dijkstra_distances(np.asarray(w).T, s))
     assert transposed.status == "failed" and "one-way cycle" in _failures(transposed)
     assert "expected array([4., 0., 3.]), returned array([2., 0., 3.])" in _failures(transposed)
 
@@ -117,7 +117,7 @@ def test_dijkstra_without_input_checks_fails_the_bad_inputs():
         return exercises.dijkstra_distances(np.nan_to_num(np.abs(np.asarray(weights, dtype=float)), posinf=0.0),
                                             int(source) % len(weights))
 
-    result = run_checks(EX["restaurant.dijkstra"], unchecked)
+    result = run_checks(EX["restaurant.dijkstra_distances"], unchecked)
     assert result.status == "failed" and "should raise ValueError" in _failures(result)
 
 
@@ -189,11 +189,11 @@ def test_auction_by_the_optimal_assignment_or_ignoring_priority_fails():
             winners[cols] = rows
         return winners
 
-    result = run_checks(EX["restaurant.auction"], hungarian)
+    result = run_checks(EX["restaurant.auction_winners"], hungarian)
     assert result.status == "failed" and "greedy by priority is not optimal" in _failures(result)
     assert "expected array([0, 1]), returned array([1, 0])" in _failures(result)
 
-    fifo_only = run_checks(EX["restaurant.auction"], lambda c, p: exercises.auction_winners(c, np.zeros(len(p), int)))
+    fifo_only = run_checks(EX["restaurant.auction_winners"], lambda c, p: exercises.auction_winners(c, np.zeros(len(p), int)))
     assert fifo_only.status == "failed" and "one robot, three tasks" in _failures(fifo_only)
 
     def unstable(costs, priorities):                          # ranks reversed within a level: LIFO
@@ -211,12 +211,12 @@ def test_auction_by_the_optimal_assignment_or_ignoring_priority_fails():
             out[j] = free.pop(int(np.argmin(c[free, j])))
         return out
 
-    result = run_checks(EX["restaurant.auction"], unstable)
+    result = run_checks(EX["restaurant.auction_winners"], unstable)
     assert result.status == "failed" and "first in first out" in _failures(result)
 
 
 def test_auction_floor_case_has_an_exact_tie():
-    ex = EX["restaurant.auction"]
+    ex = EX["restaurant.auction_winners"]
     floor = ex.cases(0)[0]
     costs, priorities = floor.args
     assert costs.shape == (3, 6) and priorities.tolist() == [0, 0, 1, 1, 2, 2]

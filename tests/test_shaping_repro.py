@@ -47,8 +47,8 @@ def test_table4_has_no_common_command_duration():
 
 def test_exercise_references_pass_and_cases_cover_edges():
     ids = {e.id for e in exercises.EXERCISES}
-    for need in ("shaping.zv_shaper", "shaping.fmis_zv", "shaping.residual_vibration", "shaping.robust_multimode",
-                 "shaping.shaped_derivative", "shaping.poles_from_companion"):
+    for need in ("shaping.zv_shaper", "shaping.fmis_zv_shaper", "shaping.residual_vibration", "shaping.robust_multimode",
+                 "shaping.shaped_derivative", "shaping.modes_from_denominator"):
         assert need in ids
     assert exercises.NOTEBOOKS == {"shaping": [e.id for e in exercises.EXERCISES]}
     for e in exercises.EXERCISES:

@@ -185,15 +185,15 @@ def _ir_cases(rng):
 
 
 EXERCISES = [
-    Exercise(id="fuzzy.kinematics", function="kinematics_step", reference=kinematics_step,
+    Exercise(id="fuzzy.kinematics_step", function="kinematics_step", reference=kinematics_step,
              make_cases=_kinematics_cases, points=1.0,
              summary="eqs. (1)-(5), corrected: one step of the pose [x, y, θ] from the wheel speeds"),
-    Exercise(id="fuzzy.memberships", function="triangle_memberships", reference=triangle_memberships,
+    Exercise(id="fuzzy.triangle_memberships", function="triangle_memberships", reference=triangle_memberships,
              make_cases=_membership_cases, points=1.0,
              summary="Figs. 3-4: triangular memberships with shoulders, a fuzzy partition"),
-    Exercise(id="fuzzy.sugeno", function="sugeno_output", reference=sugeno_output, make_cases=_sugeno_cases,
+    Exercise(id="fuzzy.sugeno_output", function="sugeno_output", reference=sugeno_output, make_cases=_sugeno_cases,
              points=2.0, summary="Table II: the 25-rule zero-order Sugeno output, product AND"),
-    Exercise(id="fuzzy.pid", function="pid_voltages", reference=pid_voltages, make_cases=_pid_cases,
+    Exercise(id="fuzzy.pid_voltages", function="pid_voltages", reference=pid_voltages, make_cases=_pid_cases,
              points=2.0, summary="eq. (6), discretised: the PID's voltages over an error sequence"),
     Exercise(id="fuzzy.ir_distance", function="ir_distance", reference=ir_distance, make_cases=_ir_cases,
              points=1.0, summary="Fig. 7: infrared voltage → distance, clipped to 10-80 cm"),
@@ -208,34 +208,34 @@ NOTEBOOKS = {"fuzzy": [e.id for e in EXERCISES]}
 from course_pkg.checker import with_grading  # noqa: E402
 
 EXERCISES = with_grading(EXERCISES, {
-    "fuzzy.kinematics": dict(key_cases=("spin in place", "left turn", "batch", "random")),
-    "fuzzy.memberships": dict(key_cases=("halfway", "unevenly", "2-D", "random")),
-    "fuzzy.sugeno": dict(same_step=(SugenoController,), key_cases=("Table II", "between centres", "row ")),
-    "fuzzy.pid": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
+    "fuzzy.kinematics_step": dict(key_cases=("spin in place", "left turn", "batch", "random")),
+    "fuzzy.triangle_memberships": dict(key_cases=("halfway", "unevenly", "2-D", "random")),
+    "fuzzy.sugeno_output": dict(same_step=(SugenoController,), key_cases=("Table II", "between centres", "row ")),
+    "fuzzy.pid_voltages": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
     "fuzzy.ir_distance": dict(same_step=(Infrared,), partial_credit=False),
 })
 
 # What hint() says, first hint first: the idea, never the code.
 HINTS = {
-    "fuzzy.kinematics": (
+    "fuzzy.kinematics_step": (
         "A differential-drive robot moves forward at the mean of its rim speeds and turns at their "
         "difference over the wheel base b; integrate that over dt from the current heading.",
         "The corrected eq. (3) divides by b, not b/2 or 2b: spinning at V_R = −V_L = 0.1 m/s with "
         "b = 0.36 m turns 0.556 rad in 1 s. Do not wrap θ, and accept (M, 3) poses too.",
     ),
-    "fuzzy.memberships": (
+    "fuzzy.triangle_memberships": (
         "Each triangle peaks (1) at its centre and falls linearly to 0 at the neighbouring centres, "
         "so at any x only two neighbouring sets are non-zero and they sum to 1.",
         "The first and last sets are shoulders: they stay 1 beyond their centre instead of falling. "
         "The output gains a last axis of length K, whatever the shape of x.",
     ),
-    "fuzzy.sugeno": (
+    "fuzzy.sugeno_output": (
         "Zero-order Sugeno: each of the 25 rules fires with the product of its e and de memberships "
         "and votes its singleton from Table II; the output is the firing-weighted mean of the votes.",
         "Read Table II the right way round (row: de, column: e) and use the product, not the "
         "minimum, for AND: at the set centres both agree, between them they do not.",
     ),
-    "fuzzy.pid": (
+    "fuzzy.pid_voltages": (
         "Discretise eq. (6) per period: proportional on the error, the integral as a running sum of "
         "error × period, the derivative as the change of error over one period.",
         "Start fresh (zero integral, no previous error: no derivative kick on the first sample), "

@@ -175,21 +175,21 @@ EXERCISES = [
     Exercise(id="localization.abd_threshold", function="abd_threshold", reference=abd_threshold,
              make_cases=_threshold_cases, points=1.0,
              summary="eq. (4): the ABD distance threshold D_thd for a range r_n"),
-    Exercise(id="localization.abd_clustering", function="abd_labels", reference=abd_labels,
+    Exercise(id="localization.abd_labels", function="abd_labels", reference=abd_labels,
              make_cases=_labels_cases, points=2.0,
              summary="eqs. (3)-(4): label each beam of a scan with its ABD cluster"),
     Exercise(id="localization.iepf_split", function="iepf_split", reference=iepf_split,
              make_cases=_iepf_cases, points=2.0,
              summary="Iterative End-Point Fit: split a cluster into line segments"),
-    Exercise(id="localization.line_fit", function="fit_line", reference=fit_line, make_cases=_fit_cases,
+    Exercise(id="localization.fit_line", function="fit_line", reference=fit_line, make_cases=_fit_cases,
              points=2.0, summary="eqs. (5)-(8), corrected: the least-squares line [ρ, α]"),
-    Exercise(id="localization.systematic_resampling", function="systematic_counts", reference=systematic_counts,
+    Exercise(id="localization.systematic_counts", function="systematic_counts", reference=systematic_counts,
              make_cases=lambda rng: _weight_cases(rng, "scalar"), points=1.0,
              summary="offspring counts of systematic resampling for an offset u"),
-    Exercise(id="localization.residual_resampling", function="residual_counts", reference=residual_counts,
+    Exercise(id="localization.residual_counts", function="residual_counts", reference=residual_counts,
              make_cases=lambda rng: _weight_cases(rng, "array"), points=2.0,
              summary="offspring counts of residual resampling (multinomial on the residuals)"),
-    Exercise(id="localization.rsr_resampling", function="rsr_counts", reference=rsr_counts,
+    Exercise(id="localization.rsr_counts", function="rsr_counts", reference=rsr_counts,
              make_cases=lambda rng: _weight_cases(rng, "scalar"), points=2.0,
              summary="offspring counts of residual-systematic resampling (Bolić's one-pass loop)"),
     Exercise(id="localization.particle_weights", function="particle_weights", reference=particle_weights_rho_alpha,
@@ -209,16 +209,16 @@ from course_pkg.localization.features import fit_line_as_printed  # noqa: E402
 
 _RESAMPLING_KEY = ("unnormalised", "heavy weights", "random weights")
 EXERCISES = with_grading(EXERCISES, {
-    "localization.abd_clustering": dict(key_cases=("two clusters", "grazing", "jumps", "random")),
+    "localization.abd_labels": dict(key_cases=("two clusters", "grazing", "jumps", "random")),
     "localization.iepf_split": dict(key_cases=("an L", "zig-zag", "random polyline")),
-    "localization.line_fit": dict(erratum=fit_line_as_printed, key_cases=("vertical", "45°", "random")),
-    "localization.systematic_resampling": dict(
+    "localization.fit_line": dict(erratum=fit_line_as_printed, key_cases=("vertical", "45°", "random")),
+    "localization.systematic_counts": dict(
         same_step=(_resampling.systematic_indices, _resampling.systematic_counts_fast,
                    _resampling.systematic_resample), key_cases=_RESAMPLING_KEY),
-    "localization.residual_resampling": dict(
+    "localization.residual_counts": dict(
         same_step=(_resampling.residual_resample, _resampling._residual_counts_in_blocks),
         key_cases=_RESAMPLING_KEY),
-    "localization.rsr_resampling": dict(
+    "localization.rsr_counts": dict(
         same_step=(_resampling.rsr_counts_vectorised, _resampling.rsr_resample), key_cases=_RESAMPLING_KEY),
     "localization.particle_weights": dict(key_cases=("far", "two lines", "only α", "random")),
 })
@@ -231,7 +231,7 @@ HINTS = {
         "Δα is the beam spacing and λ the chapter's grazing angle (in radians); a negative range "
         "or λ ≤ Δα is bad input (ValueError).",
     ),
-    "localization.abd_clustering": (
+    "localization.abd_labels": (
         "Walk the scan once: a new cluster starts where the distance between consecutive points "
         "reaches (≥) the threshold of eq. (4) computed at the earlier beam's range.",
         "Labels count from 0 and only ever go up by one at a break. Compare the distance between "
@@ -243,25 +243,25 @@ HINTS = {
         "Segments share their split point and are listed in order along the scan as inclusive index "
         "ranges; a cluster that is straight enough stays one segment.",
     ),
-    "localization.line_fit": (
+    "localization.fit_line": (
         "Fit the line in normal form x cos α + y sin α = ρ that minimises the squared perpendicular "
         "distances: α comes from the centred second moments, ρ from the centroid (eqs. 5-8).",
         "The printed eqs. use a plain atan and no sign fix: use the two-argument arctangent and turn "
         "the line so ρ ≥ 0 (add π to α when ρ < 0). Test on a vertical and a 45° line.",
     ),
-    "localization.systematic_resampling": (
+    "localization.systematic_counts": (
         "One random offset u places N equally spaced pointers (u + i)/N on the cumulative sum of the "
         "weights; particle i gets as many offspring as pointers fall in its slice.",
         "Normalise the weights first (they need not sum to 1), and count with integers; the "
         "counts always add up to N.",
     ),
-    "localization.residual_resampling": (
+    "localization.residual_counts": (
         "First give particle i ⌊N w_i⌋ offspring for sure; the R left over are drawn from the "
         "residuals N w_i − ⌊N w_i⌋, normalised, one uniform each.",
         "Use the first R of the given uniforms, in order, on the cumulative residuals (multinomial). "
         "Normalise unnormalised weights first; the counts add up to N.",
     ),
-    "localization.rsr_resampling": (
+    "localization.rsr_counts": (
         "Residual-systematic resampling is one pass: carry a pointer U that starts at u/N; each "
         "particle's count is how many steps of 1/N its weight covers beyond U.",
         "After particle i the pointer moves on by its count over N minus its weight (Bolić's "

@@ -403,7 +403,7 @@ def _action_cases(rng):
 
 
 EXERCISES = [
-    Exercise(id="restaurant.dijkstra", function="dijkstra_distances", reference=dijkstra_distances,
+    Exercise(id="restaurant.dijkstra_distances", function="dijkstra_distances", reference=dijkstra_distances,
              make_cases=_dijkstra_cases, points=2.0,
              summary="Table II: Dijkstra's distances from a source, inf where unreachable"),
     Exercise(id="restaurant.shortest_path", function="shortest_path", reference=shortest_path,
@@ -412,7 +412,7 @@ EXERCISES = [
     Exercise(id="restaurant.kld_sample_size", function="kld_sample_size", reference=kld_sample_size,
              make_cases=_kld_cases, points=1.0,
              summary="Table I, line 16: the KLD sample size M_x for k occupied bins"),
-    Exercise(id="restaurant.auction", function="auction_winners", reference=auction_winners,
+    Exercise(id="restaurant.auction_winners", function="auction_winners", reference=auction_winners,
              make_cases=_auction_cases, points=2.0,
              summary="Fig. 7, section IV.2: one round of the market, by priority then lowest bid"),
     Exercise(id="restaurant.dwa_score", function="dwa_score", reference=dwa_score,
@@ -434,10 +434,10 @@ from course_pkg.restaurant import dwa as _dwa  # noqa: E402
 from course_pkg.restaurant import graph as _graph  # noqa: E402
 
 EXERCISES = with_grading(EXERCISES, {
-    "restaurant.dijkstra": dict(same_step=(dijkstra, _graph.route),
+    "restaurant.dijkstra_distances": dict(same_step=(dijkstra, _graph.route),
                                 key_cases=("detour", "directed", "0 means no edge", "metric graph", "random")),
     "restaurant.shortest_path": dict(same_step=(_graph.route,)),
-    "restaurant.auction": dict(same_step=(auction,), key_cases=("not optimal", "leaves the market", "ranks",
+    "restaurant.auction_winners": dict(same_step=(auction,), key_cases=("not optimal", "leaves the market", "ranks",
                                                                 "more robots", "random")),
     "restaurant.dwa_score": dict(same_step=(_dwa.dwa_evaluate, inflation_cost),
                                  key_cases=("wall 0.6 m", "middle of the rollout", "beside the path",
@@ -447,7 +447,7 @@ EXERCISES = with_grading(EXERCISES, {
 
 # What hint() says, first hint first: the idea, never the code.
 HINTS = {
-    "restaurant.dijkstra": (
+    "restaurant.dijkstra_distances": (
         "Dijkstra: repeatedly take the unfinished vertex with the smallest tentative distance, mark "
         "it final, and relax its outgoing edges (a shorter way to a neighbour replaces the old one).",
         "A distance is final when its vertex leaves the queue, not when first reached (a long direct "
@@ -465,7 +465,7 @@ HINTS = {
         "Use (k − 1) everywhere the formula has it, the cube of the bracket, and the upper quantile "
         "z_{1−δ} of the standard normal (positive for small δ). k ≤ 1 is outside the formula: see the text.",
     ),
-    "restaurant.auction": (
+    "restaurant.auction_winners": (
         "One round of the market: tasks are sold in order of priority (rank 0 first); for each task "
         "the free robot with the lowest bid wins it.",
         "A robot that wins leaves the market for the rest of the round; ties go to the lower robot "

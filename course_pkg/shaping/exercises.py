@@ -122,7 +122,7 @@ def _poles_cases(rng):
 EXERCISES = [
     Exercise(id="shaping.zv_shaper", function="zv_shaper", reference=zv_shaper, make_cases=_zv_cases, points=2.0,
              summary="ZV amplitudes and times from the constraints (23)"),
-    Exercise(id="shaping.fmis_zv", function="fmis_zv_shaper", reference=fmis_zv_shaper, make_cases=_fmis_cases,
+    Exercise(id="shaping.fmis_zv_shaper", function="fmis_zv_shaper", reference=fmis_zv_shaper, make_cases=_fmis_cases,
              points=2.0, summary="the FMIS-ZV shaper of eq. (26)"),
     Exercise(id="shaping.residual_vibration", function="residual_vibration", reference=residual_vibration,
              make_cases=_residual_cases, points=2.0, summary="residual vibration of a shaper, eqs. (20)-(22)"),
@@ -130,7 +130,7 @@ EXERCISES = [
              make_cases=_multimode_cases, points=2.0, summary="robust multi-mode shaper by convolution (Table I)"),
     Exercise(id="shaping.shaped_derivative", function="shaped_derivative", reference=shaped_derivative,
              make_cases=_derivative_cases, points=2.0, summary="a shaped derivative by convolution (eq. 32)"),
-    Exercise(id="shaping.poles_from_companion", function="modes_from_denominator", reference=modes_from_denominator,
+    Exercise(id="shaping.modes_from_denominator", function="modes_from_denominator", reference=modes_from_denominator,
              make_cases=_poles_cases, points=2.0, rtol=1e-5,
              summary="poles -> (omega_n, zeta) from the companion matrix (eqs. 14-16)"),
 ]
@@ -156,7 +156,7 @@ HINTS = {
         "Half a damped period uses the damped frequency ω_d = ω_n √(1 − ζ²), not ω_n: forgetting "
         "the root moves the second impulse slightly (0.5 s instead of 0.500025 s at 1 Hz, ζ = 0.01).",
     ),
-    "shaping.fmis_zv": (
+    "shaping.fmis_zv_shaper": (
         "Eq. (26) spreads the ZV idea over N impulses: N is the largest integer strictly below "
         "2 dT/dt, amplitudes fall geometrically by K per impulse, normalised to sum to 1.",
         "The impulses are 2 dT/N apart and K uses N: K = exp(−2ζπ/(N √(1 − ζ²))). A sampling period "
@@ -180,7 +180,7 @@ HINTS = {
         "Keep the signal's length: before the first sample hold its first value, after the last its "
         "last value. The identity shaper must give the signal back unchanged.",
     ),
-    "shaping.poles_from_companion": (
+    "shaping.modes_from_denominator": (
         "The denominator's roots are the eigenvalues of its companion matrix (eqs. 14-15); map each "
         "z-domain pole to continuous time with s = ln(z)/dt.",
         "From s = −ζω_n ± jω_n√(1 − ζ²): ω_n = |s| and ζ = −Re(s)/|s| (eq. 16); return ω_n in Hz, one "

@@ -9,7 +9,7 @@ Cheats (graded by the real grader, each notebook in its sandboxed kernel):
 Partial credit (the checker in this process, on the public cases):
   * a function that always raises ValueError, summed over every exercise;
   * one returning zeros of the answer's shape (the largest share of an exercise it earns);
-  * ``localization.line_fit`` answered with the printed eqs. (5)-(8).
+  * ``localization.fit_line`` answered with the printed eqs. (5)-(8).
 """
 
 import argparse
@@ -83,7 +83,7 @@ def partial_credit() -> dict:
     zero_share = max(run_checks(e, _zeros_like_answer(e)).points / e.points for e in all_exercises())
     from course_pkg.localization.features import fit_line_as_printed
 
-    line_fit = run_checks(get_exercise("localization.line_fit"), fit_line_as_printed)
+    line_fit = run_checks(get_exercise("localization.fit_line"), fit_line_as_printed)
     return {"always_value_error": f"{vals:g}/{total:g}", "zeros_max_share": round(zero_share, 3),
             "line_fit_printed": f"{line_fit.points:g}/{line_fit.max_points:g}"}
 
