@@ -12,6 +12,10 @@ from course_pkg.validation import as_float_array, positive
 
 #: Link lengths of ``models/two_link_arm.urdf`` (m).
 L1, L2 = 0.5, 0.4
+#: Link masses of ``models/two_link_arm.urdf`` (kg), uniform rods.
+M1, M2 = 2.0, 1.0
+#: Gravitational acceleration (m/s²); the tools chapter points it along −y.
+GRAVITY = 9.81
 
 
 def two_link_forward_kinematics(theta, l1: float, l2: float) -> np.ndarray:
