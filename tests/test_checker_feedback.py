@@ -69,7 +69,14 @@ def test_show_case_prints_code_that_gives_back_every_case(exercise_id):
         assert args is case.args or _same(args, case.args)
         head = " ".join(ln.lstrip("# ") for ln in text.splitlines() if ln.startswith("#"))
         assert f"case {n} of {len(cases)} ({' '.join(case.label.split())})" in head
-        rebuilt = _rebuilt_args(exercise, text)
+        if exercise.simulation is not None:   # a scenario: its settings, then the call that reruns it
+            code_lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+            assert code_lines[-1] == f"result = simulate({exercise_id!r}, {exercise.function}, {n})"
+            namespace = {"np": np}
+            exec("\n".join(code_lines[:-1]), namespace)
+            rebuilt = tuple(v for k, v in namespace.items() if k not in ("np", "__builtins__"))
+        else:
+            rebuilt = _rebuilt_args(exercise, text)
         assert _same(rebuilt, case.args), (n, text)
         assert all(len(line) <= 76 for line in text.splitlines()), text      # the book's code column
 
@@ -153,7 +160,8 @@ def test_no_line_is_longer_than_120_characters_and_each_names_its_case(exercise_
         cases = [ln for ln in text.splitlines() if ln.startswith("  case ")]
         assert all(re.match(r"  case \d+ \(", ln) for ln in cases)
         if result.status == "failed":
-            assert cases and f"show_case({exercise_id!r}, n)" in text
+            pointer = "simulate" if exercise.simulation is not None else "show_case"
+            assert cases and f"{pointer}({exercise_id!r}" in text
 
 
 @pytest.mark.parametrize("exercise_id", IDS)
@@ -161,6 +169,13 @@ def test_each_fact_once(exercise_id):
     """The values are said once: a line prints "expected A, returned B" and then only where they
     differ (or how their kinds or shapes do), never A or B again; a number is said once."""
     exercise = get_exercise(exercise_id)
+    if exercise.simulation is not None:
+        # A scenario's line says each bound that does not hold once: metric, value, bound.
+        for wrong in (_zeros, lambda *a: 0.0, lambda *a: 1.0):
+            for line in run_checks(exercise, wrong).failures:
+                for bound in exercise.simulation.bounds:
+                    assert line.count(f"{bound.text or bound.metric} ") <= 1, line
+        return
     cases = exercise.cases(PUBLIC_SEED)
     for wrong in (_zeros, lambda *a: 0.0, lambda *a: 1.0):
         for case in cases:

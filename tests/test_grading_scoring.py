@@ -46,7 +46,34 @@ def _answers(exercise):
     return table, first
 
 
+def _first_step_answer(exercise):
+    """A simulator exercise: the reference's answer at the loop's first call (its shape is what the
+    trivial answers below fill)."""
+    seen = []
+
+    def step(*args):
+        seen.append(exercise.reference(*args))
+        raise StopIteration
+
+    try:
+        exercise.simulation.run(step, *exercise.cases(20261213)[0].args)
+    except StopIteration:
+        pass
+    return seen[0]
+
+
 def _trivial(kind, exercise):
+    if exercise.simulation is not None:
+        first = _first_step_answer(exercise)
+        table = {}
+
+        def answer(*args):
+            if kind == "raises":
+                raise ValueError("no")
+            if kind == "input":
+                return args[0]
+            return first if kind == "constant" else _fill(first, 0 if kind == "zeros" else 1)
+        return answer
     table, first = _answers(exercise)
 
     def answer(*args):
@@ -73,6 +100,9 @@ def test_an_answer_without_understanding_scores_zero(exercise, kind):
 
 @pytest.mark.parametrize("exercise", EXERCISES, ids=IDS)
 def test_every_exercise_can_tell_understanding_from_a_trivial_answer(exercise):
+    if exercise.simulation is not None:       # scored on the loop's bounds: the answer meets them
+        assert run_checks(exercise, exercise.reference).status == "passed"
+        return
     cases = exercise.cases(20261213)
     expected = [exercise.expected(c) for c in cases]
     weights = case_weights(exercise, cases, expected)

@@ -23,7 +23,7 @@ from course_pkg.checker.values import code, describe
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
            "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading", "with_hints",
-           "show_case", "hint", "check_all"]
+           "show_case", "hint", "check_all", "simulate"]
 
 
 def _chapter_module(chapter: str):
@@ -98,6 +98,8 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
     names = [names[i] if i < len(names) else f"arg{i + 1}" for i in range(len(case.args))]
     lines = textwrap.wrap(f"{exercise_id}, case {n} of {len(cases)} ({case.label})", HINT_WIDTH - 2,
                           initial_indent="# ", subsequent_indent="#   ")
+    if exercise.simulation is not None:
+        return _show_scenario(exercise, case, n, lines)
     lines += [_wrap_code(f"{name} = {code(arg)}") for name, arg in zip(names, case.args)]
     expected = exercise.expected(case)
     answer = f"raises ValueError ({expected.message})" if expected.error else describe(expected.value)
@@ -106,6 +108,42 @@ def show_case(exercise_id: str, n: int, *, seed: int = PUBLIC_SEED) -> tuple:
                            initial_indent="# ", subsequent_indent="#   ")
     print("\n".join(lines))
     return case.args
+
+
+def _scenario_names(exercise: Exercise, n_args: int) -> list[str]:
+    try:
+        names = list(inspect.signature(exercise.simulation.run).parameters)[1:]
+    except (TypeError, ValueError):
+        names = []
+    return [names[i] if i < len(names) else f"arg{i + 1}" for i in range(n_args)]
+
+
+def _show_scenario(exercise: Exercise, case: Case, n: int, lines: list) -> tuple:
+    """show_case of a simulator exercise: the scenario's settings and the call that reruns it."""
+    names = _scenario_names(exercise, len(case.args))
+    lines += [_wrap_code(f"{name} = {code(arg)}") for name, arg in zip(names, case.args)]
+    lines.append(f"result = simulate({exercise.id!r}, {exercise.function}, {n})")
+    bounds = "; ".join(b.statement() for b in exercise.simulation.bounds)
+    lines += textwrap.wrap(f"the scenario passes when {bounds}; result holds the metrics and the trace",
+                           HINT_WIDTH - 2, initial_indent="# ", subsequent_indent="#   ")
+    print("\n".join(lines))
+    return case.args
+
+
+def simulate(exercise_id: str, func, n: int = 1, *, seed: int = PUBLIC_SEED) -> dict:
+    """Run scenario ``n`` (1-based, as :func:`check` numbers them) of the simulator exercise
+    ``exercise_id`` with ``func`` in the chapter's loop, and return what the loop returned: its
+    metrics and, where the chapter records one, ``"trace"`` (arrays to plot). An error raised by
+    ``func`` is raised here as it is, with its traceback, so it can be debugged."""
+    exercise = get_exercise(exercise_id)
+    if exercise.simulation is None:
+        raise ValueError(f"{exercise_id} is not a simulator exercise: use check({exercise_id!r}, ...)")
+    if not callable(func):
+        raise ValueError(f"func must be a function, got {type(func).__name__}")
+    cases = exercise.cases(seed)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= len(cases):
+        raise ValueError(f"n must be a scenario number from 1 to {len(cases)}, got {n!r}")
+    return exercise.simulation.run(func, *cases[n - 1].args)
 
 
 #: The width hints are wrapped to (the book's code column).

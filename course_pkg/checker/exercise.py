@@ -95,7 +95,12 @@ class Exercise:
       the cases where it differs from the reference gets at most :data:`ERRATUM_CAP` of the points;
     * ``lists_for_arrays``: accept a list where the answer is an array (default: no);
     * ``hints``: what :func:`course_pkg.checker.hint` tells a stuck student, first hint first
-      (the idea, the equation, the erratum or edge case to mind; never the code).
+      (the idea, the equation, the erratum or edge case to mind; never the code);
+    * ``simulation``: a :class:`~course_pkg.checker.simulation.Simulation`, for a simulator
+      exercise: then each case is a scenario (``args`` follow the step function in
+      ``simulation.run(step, *args)``), the student's function runs in the chapter's loop, and the
+      loop's metrics are scored against ``simulation.bounds``, not compared with the reference's
+      answers (the reference is the package's answer, which must not be called, and the solution).
     """
 
     id: str
@@ -112,6 +117,7 @@ class Exercise:
     erratum: Callable | None = None
     lists_for_arrays: bool = False
     hints: tuple = ()
+    simulation: Any = None
 
     def cases(self, seed: int) -> list[Case]:
         cases = list(self.make_cases(np.random.default_rng(seed)))
@@ -494,6 +500,10 @@ def run_checks(exercise: Exercise, func: Callable, seed: int = PUBLIC_SEED, *, w
     if not callable(func):
         return ExerciseResult(exercise.id, "error", 0.0, exercise.points,
                               f"{exercise.function} is a {type(func).__name__}, not a function")
+    if exercise.simulation is not None:
+        from course_pkg.checker.simulation import run_simulation_checks
+
+        return run_simulation_checks(exercise, func, seed, watch=watch)
     cases = exercise.cases(seed)
     expected = [exercise.expected(c) for c in cases]
     result = probe.run_cases(func, [copy.deepcopy(c.args) for c in cases], exercise.forbidden() if watch else {})

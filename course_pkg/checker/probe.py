@@ -103,57 +103,64 @@ def _same(a, b) -> bool:
         return False
 
 
-def run_cases(func, cases_args, forbidden: dict, encode=None) -> dict:
-    """Call ``func(*args)`` for each ``args`` in ``cases_args`` under the profile hook.
+class Watcher:
+    """Calls ``func`` under the profile hook, one call at a time, remembering what it has matched.
 
-    ``forbidden`` maps :func:`code_keys` keys to the dotted name to report. ``encode`` turns a
-    returned value into what is sent back (default: kept as is). Returns ``{"outcomes": [...],
-    "tampered": TEXT or ""}``; each outcome has ``value`` or ``error``/``message``/``mro``, and
-    ``hits`` and ``copies`` (names), ``mutated`` (argument positions).
-    """
-    real_setprofile, real_settrace = sys.setprofile, sys.settrace
-    guarded_c = {id(real_setprofile), id(real_settrace)}
-    guarded_py = {threading.setprofile.__code__, threading.settrace.__code__}
-    state = {"student": False, "tampered": ""}
-    for name in ("setprofile", "settrace"):
-        # A stand-in (a Python wrapper, another builtin) could filter what the hook sees.
-        f = getattr(sys, name)
-        if not (type(f) is type(len) and getattr(f, "__self__", None) is sys and f.__name__ == name):
-            state["tampered"] = f"sys.{name} was replaced before the grader called the function"
-    seen = set()
-    known = {}  # code object -> the forbidden name it matches, or None
+    :func:`run_cases` calls it on each test input; a simulator exercise
+    (:mod:`course_pkg.checker.simulation`) calls it at every step of a closed loop, so the code
+    objects already matched are not matched again. ``tampered`` says why the watching cannot be
+    trusted (see the module's docstring)."""
 
-    def canary():
-        return None
+    def __init__(self, func, forbidden: dict, encode=None):
+        self.func, self.forbidden, self.encode = func, forbidden, encode
+        self.tampered = ""
+        for name in ("setprofile", "settrace"):
+            # A stand-in (a Python wrapper, another builtin) could filter what the hook sees.
+            f = getattr(sys, name)
+            if not (type(f) is type(len) and getattr(f, "__self__", None) is sys and f.__name__ == name):
+                self.tampered = f"sys.{name} was replaced before the grader called the function"
+        self._setprofile = sys.setprofile
+        self._guarded_c = {id(sys.setprofile), id(sys.settrace)}
+        self._guarded_py = {threading.setprofile.__code__, threading.settrace.__code__}
+        self._known = {}  # code object -> ("hit" | "copy", forbidden name), or None
 
-    canary_code = canary.__code__
+    def call(self, args):
+        """``(outcome, exception)``: the outcome dict of one call ``func(*args)`` (``value`` or
+        ``error``/``message``/``mro``, ``hits``, ``copies``, ``mutated``; ``value`` encoded with
+        ``encode``), and the exception it raised (None if it returned)."""
+        state = {"student": False}
+        seen = set()
+        guarded_c, guarded_py = self._guarded_c, self._guarded_py
 
-    def hook(frame, event, arg):
-        if event == "call":
-            code = frame.f_code
-            seen.add(code)
-            if state["student"] and code in guarded_py:
-                state["tampered"] = "it changed the grader's call tracing (threading.setprofile/settrace)"
-        elif event == "c_call" and state["student"]:
-            if id(arg) in guarded_c:
-                state["tampered"] = "it changed the grader's call tracing (sys.setprofile/settrace)"
-            else:
-                where = (getattr(arg, "__module__", None) or "", getattr(arg, "__name__", ""))
-                if where in _PROCESS_STARTERS:
-                    state["tampered"] = f"it started a process ({where[0]}.{where[1]}), where its calls cannot be seen"
+        def canary():
+            return None
 
-    outcomes = []
-    for args in cases_args:
+        canary_code = canary.__code__
+
+        def hook(frame, event, arg):
+            if event == "call":
+                code = frame.f_code
+                seen.add(code)
+                if state["student"] and code in guarded_py:
+                    self.tampered = "it changed the grader's call tracing (threading.setprofile/settrace)"
+            elif event == "c_call" and state["student"]:
+                if id(arg) in guarded_c:
+                    self.tampered = "it changed the grader's call tracing (sys.setprofile/settrace)"
+                else:
+                    where = (getattr(arg, "__module__", None) or "", getattr(arg, "__name__", ""))
+                    if where in _PROCESS_STARTERS:
+                        self.tampered = f"it started a process ({where[0]}.{where[1]}), where its calls cannot be seen"
+
         before = copy.deepcopy(args)
-        seen.clear()
-        outcome = {}
-        real_setprofile(hook)
+        raised = None
+        self._setprofile(hook)
         threading.setprofile(hook)
         state["student"] = True
         try:
-            value = func(*args)
+            value = self.func(*args)
         except BaseException as exc:  # noqa: B036 - the student's code may raise anything
             state["student"] = False
+            raised = exc
             try:
                 message = str(exc)[:300]
             except Exception:
@@ -164,31 +171,82 @@ def run_cases(func, cases_args, forbidden: dict, encode=None) -> dict:
             state["student"] = False
             outcome = {"value": value}
         canary()
-        real_setprofile(None)
+        self._setprofile(None)
         threading.setprofile(None)
-        if canary_code not in seen and not state["tampered"]:  # the hook never ran: replaced or off
-            state["tampered"] = "the grader's call tracing was switched off or replaced while it ran"
+        if canary_code not in seen and not self.tampered:  # the hook never ran: replaced or off
+            self.tampered = "the grader's call tracing was switched off or replaced while it ran"
         hits, copies = [], []
         for code in seen:
-            if code not in known:
+            if code not in self._known:
                 keys = code_keys(code)
                 # Same file and line: the package's own code ran. Same bytecode elsewhere: a copy.
-                loc = next((forbidden[k] for k in keys if k.startswith("loc:") and k in forbidden), None)
-                body = next((forbidden[k] for k in keys if k.startswith("body:") and k in forbidden), None)
-                known[code] = ("hit", loc) if loc else (("copy", body) if body else None)
-            if known[code]:
-                kind, name = known[code]
+                loc = next((self.forbidden[k] for k in keys if k.startswith("loc:") and k in self.forbidden), None)
+                body = next((self.forbidden[k] for k in keys if k.startswith("body:") and k in self.forbidden), None)
+                self._known[code] = ("hit", loc) if loc else (("copy", body) if body else None)
+            if self._known[code]:
+                kind, name = self._known[code]
                 target = hits if kind == "hit" else copies
                 if name not in target:
                     target.append(name)
         outcome["hits"] = sorted(hits)
         outcome["copies"] = sorted(copies)
         outcome["mutated"] = [i for i, (a, b) in enumerate(zip(before, args)) if not _same(a, b)]
-        if encode is not None and "value" in outcome:
+        if self.encode is not None and "value" in outcome:
             try:
-                outcome["value"] = encode(outcome["value"])
+                outcome["value"] = self.encode(outcome["value"])
             except Exception:
                 outcome["value"] = {"__unsupported__": type(outcome["value"]).__name__,
                                     "repr": "could not be encoded"}
-        outcomes.append(outcome)
-    return {"outcomes": outcomes, "tampered": state["tampered"]}
+        return outcome, raised
+
+
+def run_cases(func, cases_args, forbidden: dict, encode=None) -> dict:
+    """Call ``func(*args)`` for each ``args`` in ``cases_args`` under the profile hook.
+
+    ``forbidden`` maps :func:`code_keys` keys to the dotted name to report. ``encode`` turns a
+    returned value into what is sent back (default: kept as is). Returns ``{"outcomes": [...],
+    "tampered": TEXT or ""}``; each outcome has ``value`` or ``error``/``message``/``mro``, and
+    ``hits`` and ``copies`` (names), ``mutated`` (argument positions).
+    """
+    watcher = Watcher(func, forbidden, encode)
+    outcomes = [watcher.call(args)[0] for args in cases_args]
+    return {"outcomes": outcomes, "tampered": watcher.tampered}
+
+
+def fingerprint(value) -> list:
+    """A short list of floats that tells two inputs apart (sizes, sums, first and last elements
+    of every array): what a simulator exercise's replay compares, instead of sending every input."""
+    out = []
+
+    def add(v, depth=0):
+        if depth > 10:
+            return
+        if isinstance(v, (list, tuple)):
+            out.append(float(len(v)))
+            for x in v:
+                add(x, depth + 1)
+        elif isinstance(v, dict):
+            for k in sorted(v, key=str):
+                add(v[k], depth + 1)
+        elif isinstance(v, (bool, int, float, complex, np.number, np.bool_, np.ndarray)):
+            a = np.asarray(v)
+            if a.dtype.kind not in "biufc":
+                out.append(float(a.size))
+                return
+            a = np.nan_to_num(a.astype(complex).ravel().real if a.dtype.kind == "c" else a.astype(float).ravel(),
+                              nan=1e300, posinf=1e301, neginf=-1e301)
+            if a.size <= 4:
+                out.extend(float(x) for x in a)
+            else:
+                ramp = np.linspace(1.0, 2.0, a.size)
+                out.extend([float(a.size), float(a.sum()), float(np.abs(a).sum()), float(a @ ramp),
+                            float(a[0]), float(a[-1])])
+        elif isinstance(v, str):
+            out.append(float(len(v)) + sum(map(ord, v[:50])) * 1e-6)
+        elif v is None:
+            out.append(-7.0)
+        else:
+            out.append(-9.0)
+
+    add(value)
+    return out

@@ -27,7 +27,7 @@ from pathlib import Path
 import nbformat
 
 from course_pkg.checker import Exercise, ExerciseResult, Outcome, evaluate, get_exercise, notebook_exercises
-from course_pkg.checker import probe, wire
+from course_pkg.checker import probe, simulation, wire
 from course_pkg.checker.copied import copied_from, reference_dumps
 from course_pkg.checker.exercise import outcome_of
 from course_pkg.grading.kernel import PROBE_MIME, KernelSession
@@ -209,6 +209,8 @@ def _student_source(executed: list[str], function: str) -> str:
 def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe_timeout: float,
                     executed: list[str] = ()) -> tuple[ExerciseResult, str]:
     """Probe one exercise; returns its result and the probe's run status (ok | timeout | dead ...)."""
+    if exercise.simulation is not None:
+        return _grade_simulation(session, exercise, seed, probe_timeout, executed)
     cases = exercise.cases(seed)
     args = [c.args for c in cases]
     cases_json = json.dumps(wire.to_wire(args))
@@ -241,6 +243,58 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
                                         copied=copied)), run.status
 
 
+def _payload(outputs: list, nonce: str) -> dict | str:
+    """The one probe result carrying ``nonce`` in ``outputs``, or what was wrong."""
+    payloads = [out.get("data", {}).get(PROBE_MIME) for out in outputs if isinstance(out, dict)]
+    payloads = [p for p in payloads if isinstance(p, dict) and p.get("nonce") == nonce]
+    if not payloads:
+        return "no result came back from the notebook's kernel"
+    if len(payloads) > 1:
+        return "sent back more than one result: the notebook tampered with the grader's probe"
+    payload = payloads[0]
+    if "missing" in payload:
+        kind = payload["missing"]
+        return "is not defined" if kind == "NoneType" else f"is a {kind}, not a function"
+    return payload
+
+
+def _grade_simulation(session: KernelSession, exercise: Exercise, seed: int, probe_timeout: float,
+                      executed: list[str] = ()) -> tuple[ExerciseResult, str]:
+    """A simulator exercise: the kernel runs the loop with the student's function and records each
+    call; the grader replays those calls in its own loop, which the metrics come from
+    (:mod:`course_pkg.checker.simulation`)."""
+    cases = exercise.cases(seed)
+    cases_json = json.dumps(wire.to_wire([c.args for c in cases]))
+    decoded = wire.from_wire(json.loads(cases_json))
+    cases = [type(c)(a, c.label) for c, a in zip(cases, decoded)]
+    nonce = uuid.uuid4().hex
+    source = simulation.KERNEL_CELL % {
+        "mime": PROBE_MIME, "wire": Path(wire.__file__).read_text(encoding="utf-8"),
+        "probe": Path(probe.__file__).read_text(encoding="utf-8"), "name": exercise.function,
+        "run_path": exercise.simulation.run_path(), "cases": cases_json,
+        "forbidden": json.dumps(exercise.forbidden()), "nonce": nonce}
+    run = session.run(source, probe_timeout)
+    if run.status == "timeout":
+        return ExerciseResult(exercise.id, "timeout", 0.0, exercise.points,
+                              f"{exercise.function}() in the loop did not finish within {probe_timeout:.0f} s"), run.status
+    if run.status == "dead":
+        return ExerciseResult(exercise.id, "error", 0.0, exercise.points,
+                              f"the kernel died while {exercise.function}() ran in the loop"), run.status
+    payload = _payload(run.outputs, nonce)
+    if isinstance(payload, str):
+        status = "tampered" if "tampered" in payload else "error"
+        hint = " (did the cell that defines it run without error?)" if payload == "is not defined" else ""
+        return ExerciseResult(exercise.id, status, 0.0, exercise.points, f"{exercise.function} {payload}{hint}"), run.status
+    got = simulation.replay_scenarios(exercise, cases, payload, wire.from_wire)
+    if isinstance(got, str):
+        return ExerciseResult(exercise.id, "error", 0.0, exercise.points, f"{exercise.function}: {got}"), run.status
+    outcomes, tampered = got
+    copied = copied_from(_student_source(executed, exercise.function), exercise.function,
+                         reference_dumps(exercise.forbidden_functions())) or ""
+    return _instructor_message(simulation.evaluate_simulation(exercise, cases, outcomes, tampered=tampered,
+                                                              copied=copied)), run.status
+
+
 def _instructor_message(result: ExerciseResult) -> ExerciseResult:
     """The report lists every failing case in full. The checker's one line of at most 120
     characters per case, and its pointer to ``show_case``, are for the student's screen: the
@@ -248,7 +302,7 @@ def _instructor_message(result: ExerciseResult) -> ExerciseResult:
     if result.status != "failed" or not result.failures:
         return result
     head = [line for line in result.message.splitlines()
-            if not line.startswith(("  case ", "  ... and ", "(show_case("))]
+            if not line.startswith(("  case ", "  ... and ", "(show_case(", "(simulate("))]
     return dataclasses.replace(result, message="\n".join(head + ["  " + f for f in result.failures]))
 
 
