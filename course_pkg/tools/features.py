@@ -48,3 +48,33 @@ def orb_ratio_shift(image, moved_image) -> np.ndarray:
         raise ValueError(f"only {len(kept)} matches pass the ratio test (at least {MIN_MATCHES} needed)")
     shifts = np.array([np.subtract(kp2[m.trainIdx].pt, kp1[m.queryIdx].pt) for m in kept])
     return np.median(shifts, axis=0)
+
+
+def shifted_scene_pair(rng: np.random.Generator, shift, shape=(180, 240), noise: float = 0.0):
+    """Two grey-level views (uint8, ``shape`` (H, W)) of one synthetic scene, the second moved by
+    ``shift`` = (dx, dy) whole pixels: ``moved[y, x] = image[y - dy, x - dx]`` where both are seen.
+
+    The scene is a smooth random background with 40 filled rectangles and discs of random grey
+    levels (corners for ORB to find); ``noise`` (grey levels, >= 0) adds Gaussian sensor noise to the
+    moved view. Both views are cut from one larger canvas, so nothing wraps round.
+    """
+    import cv2
+
+    dx, dy = (int(v) for v in shift)
+    h, w = (int(v) for v in shape)
+    pad = max(abs(dx), abs(dy)) + 1
+    H, W = h + 2 * pad, w + 2 * pad
+    canvas = cv2.resize(rng.standard_normal((H // 8 + 1, W // 8 + 1)) * 30 + 128, (W, H),
+                        interpolation=cv2.INTER_CUBIC)
+    for _ in range(40):
+        x, y, grey = int(rng.integers(0, W)), int(rng.integers(0, H)), int(rng.integers(0, 256))
+        if rng.random() < 0.5:
+            cv2.rectangle(canvas, (x, y), (x + int(rng.integers(8, 40)), y + int(rng.integers(8, 40))), grey, -1)
+        else:
+            cv2.circle(canvas, (x, y), int(rng.integers(4, 20)), grey, -1)
+    canvas = np.clip(canvas, 0, 255)
+    image = canvas[pad:pad + h, pad:pad + w]
+    moved = canvas[pad - dy:pad - dy + h, pad - dx:pad - dx + w]
+    if noise > 0:
+        moved = moved + rng.normal(0.0, noise, moved.shape)
+    return np.round(image).astype(np.uint8), np.clip(np.round(moved), 0, 255).astype(np.uint8)

@@ -15,7 +15,7 @@ from course_pkg.validation import as_float_array
 #: DART's time step and the controller's period (s): the torque is held for two DART steps.
 SIM_TIME_STEP, CONTROL_PERIOD = 1e-3, 2e-3
 #: Simulated time of one reach (s) and the closing window over which the final error is taken.
-REACH_DURATION, SETTLE_WINDOW = 3.0, 0.25
+REACH_DURATION, SETTLE_WINDOW = 2.0, 0.25
 #: A joint faster than this (rad/s) ends the run: the controller has made the arm unstable.
 RUNAWAY_SPEED = 100.0
 #: DART gives a URDF link without ``<inertial>`` a mass of 1 kg; the hand of the URDF is a marker
@@ -55,7 +55,7 @@ def pd_gravity_torque(theta, theta_dot, target, kp, kd) -> np.ndarray:
 
 
 def run_pd_reach(step, start, target, kp, kd) -> dict:
-    """The arm, at rest at ``start`` (rad, (2,)), driven by ``step`` towards ``target`` for 3 s.
+    """The arm, at rest at ``start`` (rad, (2,)), driven by ``step`` towards ``target`` for 2 s.
 
     ``step(theta, theta_dot, target, kp, kd)`` gets plain float arrays and returns the joint torques
     (N·m, shape (2,)), held for one control period (2 ms; DART steps at 1 ms). Metrics:
