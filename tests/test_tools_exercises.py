@@ -238,6 +238,25 @@ def test_reference_meets_every_bound_with_margin():
         assert r["final_error_rad"] <= 0.001 and r["overshoot_rad"] <= 0.02 and r["peak_torque_nm"] <= 160, r
 
 
+def test_reference_meets_the_bounds_on_the_random_scenarios_of_many_seeds():
+    """The grader draws its own seed: the random scenarios of 25 seeds, with margin."""
+    ex = get_exercise("tools.pd_torque")
+    runs = [run_pd_reach(pd_gravity_torque, *c.args) for seed in range(25) for c in ex.cases(seed)
+            if c.label.startswith("random")]
+    assert max(r["final_error_rad"] for r in runs) <= 0.001
+    assert max(r["overshoot_rad"] for r in runs) <= 0.1
+    assert max(r["peak_torque_nm"] for r in runs) <= 160
+
+
+def test_the_overshoot_bound_catches_a_lightly_damped_law():
+    """A quarter of the damping still ends near the target but swings well past it first."""
+    def light(theta, theta_dot, target, kp, kd):
+        return kp * (target - theta) - kd / 4 * theta_dot + two_link_gravity_torque(theta)
+
+    runs = _scenario_metrics(light)
+    assert all(r["overshoot_rad"] > 0.3 for r in runs)
+
+
 def _pd_without_gravity(theta, theta_dot, target, kp, kd):
     return kp * (target - theta) - kd * theta_dot
 

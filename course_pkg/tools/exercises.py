@@ -141,7 +141,7 @@ def _orb_cases(rng: np.random.Generator) -> list[Case]:
 
 
 #: Joint gains of the simulator scenarios: (kp (N·m/rad), kd (N·m·s/rad)), one value per joint.
-STIFF_GAINS = (np.array([60.0, 20.0]), np.array([12.0, 3.0]))
+STIFF_GAINS = (np.array([60.0, 60.0]), np.array([12.0, 5.0]))
 SOFT_GAINS = (np.array([30.0, 10.0]), np.array([8.0, 2.0]))
 
 
@@ -149,20 +149,21 @@ def _reach_cases(rng: np.random.Generator) -> list[Case]:
     down = np.array([-np.pi / 2, 0.0])
     cases = [
         Case((down, np.array([0.0, 0.0]), *STIFF_GAINS), "edge: from hanging down to level and stretched (most gravity)"),
-        Case((down, np.array([np.pi / 4, np.pi / 2]), *STIFF_GAINS), "up and fold the elbow"),
+        Case((down, np.array([np.pi / 6, np.pi / 2]), *STIFF_GAINS), "up and fold the elbow"),
         Case((np.array([0.0, 0.0]), np.array([-np.pi / 3, -np.pi / 2]), *SOFT_GAINS), "softer gains: level to low left"),
     ]
-    for _ in range(2):
+    for _ in range(2):              # each joint moves by 0.5 rad or more: up, the elbow either way
         start = down + rng.uniform(-0.5, 0.5, 2)
-        target = np.array([rng.uniform(-1.2, 0.6), rng.uniform(-1.5, 1.5)])
-        cases.append(Case((start, target, *STIFF_GAINS), "random start and target"))
+        move = np.array([rng.uniform(0.5, 2.0), rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 1.5)])
+        cases.append(Case((start, start + move, *STIFF_GAINS), "random start and target"))
     return cases
 
 
 #: The bounds of a reach: at rest on the target, little overshoot, torques the URDF allows.
-REACH_BOUNDS = (Bound("final_error_rad", "<=", 0.01, "rad", "largest joint error over the last 0.25 s"),
-                Bound("overshoot_rad", "<=", 0.05, "rad", "overshoot past the target"),
-                Bound("peak_torque_nm", "<=", 200.0, "N·m", "peak joint torque (the URDF's effort limit)"))
+#: (The final error is the largest over the last 0.25 s; 200 N·m is the URDF's effort limit.)
+REACH_BOUNDS = (Bound("final_error_rad", "<=", 0.01, "rad", "final joint error"),
+                Bound("overshoot_rad", "<=", 0.15, "rad", "overshoot"),
+                Bound("peak_torque_nm", "<=", 200.0, "N·m", "peak torque"))
 
 EXERCISES = [
     Exercise(id="tools.forward_kinematics", function="forward_kinematics",

@@ -16,6 +16,8 @@ from course_pkg.validation import as_float_array
 SIM_TIME_STEP, CONTROL_PERIOD = 1e-3, 2e-3
 #: Simulated time of one reach (s) and the closing window over which the final error is taken.
 REACH_DURATION, SETTLE_WINDOW = 2.0, 0.25
+#: A joint asked to move less than this (rad) has no overshoot.
+MIN_MOVE = 0.1
 #: A joint faster than this (rad/s) ends the run: the controller has made the arm unstable.
 RUNAWAY_SPEED = 100.0
 #: DART gives a URDF link without ``<inertial>`` a mass of 1 kg; the hand of the URDF is a marker
@@ -63,7 +65,8 @@ def run_pd_reach(step, start, target, kp, kd) -> dict:
     * ``final_error_rad``: the largest joint error :math:`|\\theta_j - \\theta^*_j|` over the last 0.25 s
       (an arm still swinging there has not arrived);
     * ``overshoot_rad``: the furthest any joint went past its target, in the direction it had to
-      move (0 if none did);
+      move (0 if none did); a joint asked to move less than 0.1 rad is not counted (the other
+      joint's swing pushes it about: that is a disturbance, not an overshoot);
     * ``peak_torque_nm``: the largest torque magnitude asked for (the URDF's effort limit is 200 N·m).
 
     A run where a joint turns faster than 100 rad/s is stopped there, with ``final_error_rad`` = inf.
@@ -110,7 +113,7 @@ def run_pd_reach(step, start, target, kp, kd) -> dict:
     torques[-1] = torques[-2] if len(torques) > 1 else torques[-1]
     error = thetas - goal
     window = times >= REACH_DURATION - SETTLE_WINDOW - 1e-9
-    direction = np.sign(goal - q0)
+    direction = np.where(np.abs(goal - q0) >= MIN_MOVE, np.sign(goal - q0), 0.0)
     overshoot = np.clip(error * direction, 0.0, None).max()
     final = np.inf if runaway else float(np.abs(error[window]).max())
     return {"final_error_rad": final, "overshoot_rad": float(overshoot),
