@@ -194,7 +194,31 @@ def test_orb_shift_recovers_the_known_shift():
     for _ in range(30):
         shift = rng.integers(-40, 41, 2)
         image, moved = shifted_scene_pair(rng, shift, noise=float(rng.choice([0.0, 5.0, 10.0])))
-        assert np.abs(orb_ratio_shift(image, moved) - shift).max() <= 0.5
+        found, n_kept = orb_ratio_shift(image, moved)
+        assert np.abs(found - shift).max() <= 0.5 and n_kept >= 50
+
+
+def test_the_ratio_test_is_what_the_count_checks():
+    """Without the ratio test the median shift is still right (it is robust), but the count of
+    matches is every descriptor's: the check's second item tells the two apart."""
+    import cv2
+
+    def no_ratio_test(image, moved_image):
+        if np.ndim(image) != 2 or np.asarray(image).dtype != np.uint8 or np.shape(image) != np.shape(moved_image):
+            raise ValueError("bad images")
+        orb = cv2.ORB_create(nfeatures=500)
+        (k1, d1), (k2, d2) = orb.detectAndCompute(image, None), orb.detectAndCompute(moved_image, None)
+        if d1 is None or d2 is None:
+            raise ValueError("no features")
+        matches = cv2.BFMatcher(cv2.NORM_HAMMING).match(d1, d2)
+        moves = [np.subtract(k2[m.trainIdx].pt, k1[m.queryIdx].pt) for m in matches]
+        return np.median(moves, axis=0), len(matches)
+
+    image, moved = shifted_scene_pair(np.random.default_rng(13), (9, -14), noise=5.0)
+    (shift, n_plain), (ref_shift, n_kept) = no_ratio_test(image, moved), orb_ratio_shift(image, moved)
+    assert np.abs(shift - ref_shift).max() <= 1.0 and n_plain > n_kept + 20
+    result = run_checks(get_exercise("tools.orb_match"), no_ratio_test)
+    assert result.status == "failed" and result.points == 0.0, result.message
 
 
 def test_scene_pair_is_a_pure_shift():

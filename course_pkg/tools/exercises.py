@@ -182,7 +182,7 @@ EXERCISES = [
              make_cases=_chain_cases, points=2.0, summary="the 4x4 pose of a chain of joints (meshcat's convention)"),
     Exercise(id="tools.orb_match", function="orb_match", reference=orb_ratio_shift, make_cases=_orb_cases,
              points=2.0, rtol=0.0, atol=1.0,
-             summary="the shift between two images from ORB matches kept by Lowe's ratio test (±1 px)"),
+             summary="the shift between two images (±1 px) and the number of ORB matches Lowe's ratio test keeps"),
     Exercise(id="tools.pd_torque", function="pd_torque", reference=pd_gravity_torque, make_cases=_reach_cases,
              points=3.0, summary="PD joint torques with gravity compensation, driving the DART arm to a target",
              simulation=Simulation(run=run_pd_reach, bounds=REACH_BOUNDS)),
@@ -235,8 +235,8 @@ HINTS = {
     "tools.orb_match": (
         "Detect ORB keypoints and descriptors in both images, and for each descriptor of the first "
         "find its two nearest in the second (Hamming distance, knnMatch with k = 2).",
-        "Keep a match only if its distance is below 0.75 of the second best's (Lowe's ratio), then "
-        "take the median of p2 − p1 over the kept matches; too few kept matches is a ValueError.",
+        "Keep a match only if its distance is strictly below 0.75 of the second best's (Lowe's ratio); "
+        "return the median of p2 − p1 over the kept matches and how many were kept (fewer than 5: ValueError).",
     ),
     "tools.pd_torque": (
         "τ = Kp(θ* − θ) − Kd θ' + G(θ), joint by joint: the PD terms pull towards the target and damp "

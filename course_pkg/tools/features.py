@@ -19,8 +19,9 @@ def _grey_image(name: str, image) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
-def orb_ratio_shift(image, moved_image) -> np.ndarray:
-    """The translation (dx, dy) in pixels that takes ``image`` to ``moved_image``.
+def orb_ratio_shift(image, moved_image) -> tuple:
+    """The translation (dx, dy) in pixels that takes ``image`` to ``moved_image``, and the number of
+    matches it rests on.
 
     Both are grey-level uint8 images of the same shape (H, W), H, W >= 64. ORB keypoints and
     descriptors are found in each (``cv2.ORB_create(nfeatures=500)``), each descriptor of the first
@@ -30,7 +31,8 @@ def orb_ratio_shift(image, moved_image) -> np.ndarray:
     :math:`p_2 - p_1` (x to the right, y down, pixels): robust to the few wrong matches left.
     Raises ValueError when fewer than 5 matches survive (a blank or featureless image).
 
-    Returns shape (2,): [dx, dy] (px).
+    Returns ``(shift, n_kept)``: the shift, shape (2,), [dx, dy] (px), and the number of matches
+    the ratio test kept (an int).
     """
     import cv2
 
@@ -47,7 +49,7 @@ def orb_ratio_shift(image, moved_image) -> np.ndarray:
     if len(kept) < MIN_MATCHES:
         raise ValueError(f"only {len(kept)} matches pass the ratio test (at least {MIN_MATCHES} needed)")
     shifts = np.array([np.subtract(kp2[m.trainIdx].pt, kp1[m.queryIdx].pt) for m in kept])
-    return np.median(shifts, axis=0)
+    return np.median(shifts, axis=0), len(kept)
 
 
 def shifted_scene_pair(rng: np.random.Generator, shift, shape=(180, 240), noise: float = 0.0):
