@@ -6,9 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.checker.simulation import Bound, Simulation
+from course_pkg.shaping import shaped_move
 from course_pkg.shaping.modal import modes_from_denominator
-from course_pkg.shaping.shapers import (convolve_shapers, fmis_zv_shaper, residual_vibration, robust_shaper, shape,
-                                        zv_shaper)
+from course_pkg.shaping.shapers import (convolve_shapers, fmis_zv_shaper, multimode_shaper, residual_vibration,
+                                        robust_shaper, shape, shaped_derivatives, zv_shaper)
 from course_pkg.validation import positive
 
 
@@ -133,6 +135,13 @@ EXERCISES = [
     Exercise(id="shaping.modes_from_denominator", function="modes_from_denominator", reference=modes_from_denominator,
              make_cases=_poles_cases, points=2.0, rtol=1e-5,
              summary="poles -> (omega_n, zeta) from the companion matrix (eqs. 14-16)"),
+    Exercise(id="shaping.shaped_command", function="shaped_command", reference=shaped_move.shaped_command,
+             make_cases=shaped_move.scenarios, points=3.0,
+             summary="simulator: shape the arm's moves for its modes; the elastic arm (DART) rings < 5 % of unshaped",
+             simulation=Simulation(run=shaped_move.run_shaped_moves, bounds=(
+                 Bound("vibration_ratio", "<=", shaped_move.VIBRATION_RATIO_MAX, "",
+                       "vibration / unshaped"),
+                 Bound("move_time_s", "<=", shaped_move.SETTLE_TIME, "s", "move time")))),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -146,6 +155,8 @@ from course_pkg.checker import with_grading  # noqa: E402
 EXERCISES = with_grading(EXERCISES, {
     "shaping.robust_multimode": dict(same_step=(robust_shaper, convolve_shapers)),
     "shaping.shaped_derivative": dict(same_step=(shape,)),
+    "shaping.shaped_command": dict(same_step=(zv_shaper, convolve_shapers, shape, robust_shaper, multimode_shaper,
+                                              shaped_derivatives, robust_multimode_zv, shaped_derivative)),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -185,6 +196,13 @@ HINTS = {
         "z-domain pole to continuous time with s = ln(z)/dt.",
         "From s = −ζω_n ± jω_n√(1 − ζ²): ω_n = |s| and ζ = −Re(s)/|s| (eq. 16); return ω_n in Hz, one "
         "pole per complex pair (positive imaginary part), sorted by frequency.",
+    ),
+    "shaping.shaped_command": (
+        "Put the chapter together: one ZV shaper per mode (your zv_shaper), all convolved into one "
+        "shaper (as in robust_multimode with R_T = 0), and the command convolved with it (eq. 32).",
+        "Keep the command's n samples: the shaped move ends the shaper's delay later, still inside "
+        "the samples, which hold the final angle. ZVD (R_T = 1) is more robust but twice as slow: "
+        "the move must end by 0.54 s.",
     ),
 }
 
