@@ -2,7 +2,8 @@
 
 The ratio test (eq. 14), the blue-mark mask with its 3 x 3 opening (§4.1–4.2), a centroid from
 image moments (eqs. 20–21), pixel + depth deprojection, the camera pose from the DH table (eq. 22,
-Table I), and one damped-least-squares IK step. Each is checked against the package's reference on
+Table I), one damped-least-squares IK step, and (the simulator exercise) the servo step that
+drives a DART arm onto a mark the head camera located. Each is checked against the package's reference on
 edge cases first, then bad inputs (which must raise ValueError), then seeded random inputs.
 """
 
@@ -13,8 +14,9 @@ import math
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.checker.simulation import Bound, Simulation
 from course_pkg.validation import as_float
-from course_pkg.vision import camera, marks, matching
+from course_pkg.vision import camera, marks, matching, reach
 from course_pkg.vision.detect import check_rgb_image
 
 
@@ -209,6 +211,12 @@ EXERCISES = [
              points=2.0, summary="eq. (22), Table I: the camera pose from the DH chain"),
     Exercise(id="vision.dls_step", function="dls_step", reference=dls_step, make_cases=_dls_cases,
              points=1.0, summary="one damped-least-squares IK step"),
+    Exercise(id="vision.reach_step", function="reach_step", reference=reach.reach_step, make_cases=reach.scenarios,
+             points=3.0, summary="simulator: the DART arm servoed onto the blue mark the head camera located",
+             simulation=Simulation(run=reach.run_reach, bounds=(
+                 Bound("final_distance_m", "<=", reach.FINAL_DISTANCE_MAX_M, "m", "final distance to the mark"),
+                 Bound("steps", "<=", reach.STEPS_MAX, "", "steps"),
+                 Bound("max_joint_step_rad", "<=", reach.JOINT_STEP_MAX_RAD, "rad", "largest joint step")))),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -230,6 +238,7 @@ EXERCISES = with_grading(EXERCISES, {
     "vision.camera_pose": dict(same_step=(camera.camera_pose, camera.head_chain, camera.dh_transform),
                                key_cases=("θh = 0", "waist turned", "nearly straight down", "random")),
     "vision.dls_step": dict(same_step=(_ik.dls_step,), key_cases=("λ = 1", "singular", "6 x 7", "random")),
+    "vision.reach_step": dict(same_step=(_ik.dls_step, _ik.dls_step_lstsq, _ik.solve, dls_step)),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -269,6 +278,12 @@ HINTS = {
         "against a small joint motion.",
         "Near a singularity the damping keeps the step finite; the identity has the size of the "
         "task (rows of J), and e must have that size too.",
+    ),
+    "vision.reach_step": (
+        "The error is the target minus the hand (m); move the joints along the damped-least-squares "
+        "step of that error (your dls_step with λ = 0.05 m), and the loop repeats it until the hand arrives.",
+        "Cap the error fed to one step at 5 cm (the Jacobian is a linearisation): near the stretched, "
+        "singular arm an undamped or uncapped step turns a joint by radians in one servo period.",
     ),
 }
 

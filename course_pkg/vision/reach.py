@@ -40,10 +40,23 @@ MIRROR = np.array([1, -1, -1, 1, -1, 1, -1.0])
 #: Start poses of the left arm (rad), shoulder to wrist.
 STARTS = {"home": np.array(robot.HOME_ARM),
           "nearly straight": np.array([-0.3, 0.0, 0.0, -0.02, 0.0, 0.0, 0.0])}
-#: The check's scenarios ``(scene seed, side, start)`` and what each one is.
-SCENARIOS = [((77, "left", "home"), "left arm from its home pose to the left mark"),
-             ((78, "right", "home"), "right arm from its home pose to the right mark"),
-             ((79, "left", "nearly straight"), "left arm from the nearly straight (singular) arm")]
+#: Bounds of the check: final distance (m) from the point above the true mark, steps, largest joint step (rad).
+FINAL_DISTANCE_MAX_M = 0.005
+STEPS_MAX = 30
+JOINT_STEP_MAX_RAD = 0.5
+#: Scene seeds tried after a scene whose bracket the pipeline does not locate.
+SEED_TRIES = 10
+
+
+def scenarios(rng: np.random.Generator) -> list:
+    """The check's scenarios ``(scene seed, side, start)`` with a label: the left and the right arm
+    from home, then a random scene with one arm starting from the nearly straight arm."""
+    from course_pkg.checker import Case
+
+    return [Case((77, "left", "home"), "edge: left arm from its home pose to the left mark"),
+            Case((78, "right", "home"), "edge: right arm from its home pose to the right mark"),
+            Case((int(rng.integers(1000, 100000)), str(rng.choice(robot.SIDES)), "nearly straight"),
+                 "random scene, one arm from the nearly straight (singular) arm")]
 
 
 def reach_step(J, hand_position, target_position):
@@ -72,13 +85,17 @@ def _skeleton():
 
 @functools.lru_cache(maxsize=8)
 def scenario(seed: int, side: str):
-    """``(target located (3,), target true (3,), waist angle)`` of scene ``seed`` for arm ``side``."""
+    """``(target located (3,), target true (3,), waist angle)`` of scene ``seed`` for arm ``side``
+    (or of the next seed whose bracket the pipeline locates)."""
     if side not in robot.SIDES:
         raise ValueError(f"side must be one of {robot.SIDES}, got {side!r}")
-    scene = scenes.make_scene(np.random.default_rng([int(seed), 0]))
-    location = detect.locate_bracket(detect.detect_bracket(scene.image), scene.depth, scene.waist_angle)
-    if not location.found:
-        raise RuntimeError(f"scene {seed}: the pipeline did not locate the bracket ({location.reason})")
+    for k in range(SEED_TRIES):      # the next seed when the pipeline misses the bracket (rare)
+        scene = scenes.make_scene(np.random.default_rng([int(seed) + k, 0]))
+        location = detect.locate_bracket(detect.detect_bracket(scene.image), scene.depth, scene.waist_angle)
+        if location.found:
+            break
+    else:
+        raise RuntimeError(f"scenes {seed}-{seed + SEED_TRIES - 1}: the pipeline located no bracket")
     i = int(np.argmax(location.marks_robot[:, 1] * (1 if side == "left" else -1)))
     hover = np.array([0.0, 0.0, HOVER_M])
     return location.marks_robot[i] + hover, scene.marks_robot[i] + hover, float(scene.waist_angle)
