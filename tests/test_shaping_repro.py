@@ -56,6 +56,8 @@ def test_exercise_references_pass_and_cases_cover_edges():
         assert result.status == "passed", (e.id, result.message)
         labels = [c.label for c in e.cases(7)]
         assert any("edge" in lbl for lbl in labels) and any("random" in lbl for lbl in labels)
+        if e.simulation is not None:      # scenarios of the loop: no bad input (tests/test_shaping_sim_exercise.py)
+            continue
         assert any(lbl.startswith("bad input") for lbl in labels)
         assert any(e.expected(c).error == "ValueError" for c in e.cases(7))
 

@@ -212,7 +212,7 @@ EXERCISES = [
     Exercise(id="vision.dls_step", function="dls_step", reference=dls_step, make_cases=_dls_cases,
              points=1.0, summary="one damped-least-squares IK step"),
     Exercise(id="vision.reach_step", function="reach_step", reference=reach.reach_step, make_cases=reach.scenarios,
-             points=3.0, summary="simulator: the DART arm servoed onto the blue mark the head camera located",
+             points=3.0, summary="simulator: servo a DART arm onto the blue mark the camera found",
              simulation=Simulation(run=reach.run_reach, bounds=(
                  Bound("final_distance_m", "<=", reach.FINAL_DISTANCE_MAX_M, "m", "final distance to the mark"),
                  Bound("steps", "<=", reach.STEPS_MAX, "", "steps"),
