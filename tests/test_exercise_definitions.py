@@ -28,6 +28,9 @@ def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
     first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
     assert all(lbl.startswith("random") for lbl in labels[first_random:])
     for case in cases:
+        if ex.simulation is not None:   # a scenario is no input of the reference; none is bad input
+            assert not case.label.startswith("bad input"), case.label
+            continue
         raised = ex.expected(case).error == "ValueError"
         assert raised == case.label.startswith("bad input"), case.label
     assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])  # random cases follow the seed
