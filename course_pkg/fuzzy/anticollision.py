@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from course_pkg.fuzzy.robot import I90Robot, RobotParams, kinematics_step
+from course_pkg.fuzzy.robot import I90Robot, Infrared, RobotParams, kinematics_step
 from course_pkg.fuzzy.sugeno import triangle_memberships
 from course_pkg.geometry import point_segment_distance as _point_segment_distance
 from course_pkg.planar import static_space, wrap_angle
-from course_pkg.validation import as_float_array, non_negative, positive
+from course_pkg.validation import as_float, as_float_array, non_negative, positive
 
 
 #: Indices of C..I in a (…, 7) distance array that make up LS, FS, RS (eqs. 7-9).
@@ -45,13 +45,18 @@ LEFT_SIDE, FRONT_SIDE, RIGHT_SIDE = (0, 1, 2), (2, 3, 4), (4, 5, 6)
 
 def side_sums(distances) -> tuple:
     """Eqs. (7)-(9): (LS, FS, RS) (m) from the seven IR distances ``distances`` (m), shape (7,)
-    in the order C, D, E, F, G, H, I:
+    or (…, 7), in the order C, D, E, F, G, H, I:
 
         LS = C + D + E,    FS = E + F + G,    RS = G + H + I.
 
-    Returns three floats."""
-    d = as_float_array("distances", distances, (7,))
-    return tuple(float(d[list(idx)].sum()) for idx in (LEFT_SIDE, FRONT_SIDE, RIGHT_SIDE))
+    Returns three floats for (7,), else three arrays of shape (…)."""
+    d = as_float_array("distances", distances)
+    if d.ndim < 1 or d.shape[-1] != 7:
+        raise ValueError(f"distances must have shape (7,) or (..., 7) (C..I), got shape {d.shape}")
+    if np.any(d < 0):
+        raise ValueError(f"distances must be non-negative, got {d}")
+    sums = tuple(d[..., list(idx)].sum(axis=-1) for idx in (LEFT_SIDE, FRONT_SIDE, RIGHT_SIDE))
+    return tuple(float(s) for s in sums) if d.ndim == 1 else sums
 
 
 #: Linguistic terms of the inputs, in the order of their centres.
@@ -211,6 +216,11 @@ class AvoidanceController:
         return v, dv
 
 
+#: The chapter's IR sensor and avoidance controller, built once.
+_INFRARED = Infrared.from_model()
+_CONTROLLER = AvoidanceController()
+
+
 def wheel_voltages(v, dv) -> tuple:
     """(u_R, u_L) = (V + ΔV, V − ΔV) (V)."""
     v, dv = np.asarray(v, dtype=float), np.asarray(dv, dtype=float)
@@ -302,17 +312,25 @@ class AvoidanceRun:
     time_to_goal: float
 
 
-def run_anticollision(seed: int = 0, max_time: float = 60.0, controller: AvoidanceController | None = None,
-                      obstacle=OBSTACLE, goal=GOAL, start_scatter=START_SCATTER,
-                      params: RobotParams | None = None) -> AvoidanceRun:
-    """Drive the I90 from about :data:`START_POSE` to ``goal`` (2,) (m) past ``obstacle`` (S, 2, 2)
-    (m) with ``controller`` (default :class:`AvoidanceController`), for at most ``max_time`` (s).
+def avoidance_voltages(ir_voltages, goal_bearing, controller: AvoidanceController | None = None,
+                       infrared: Infrared | None = None) -> tuple:
+    """One control period of the anti-collision system: the wheel voltages (u_R, u_L) (V) for the
+    seven IR voltages ``ir_voltages`` (7,) (V, C..I) and the goal bearing ``goal_bearing`` φ (rad,
+    positive when the goal lies to the left):
 
-    Every T = 0.1 s: read the seven IR voltages and turn them into distances (Fig. 7), sum them
-    (eqs. 7-9), take the heading error φ = atan2(g_y − ŷ, g_x − x̂) − θ̂ from the dead-reckoned pose
-    (x̂, ŷ, θ̂) (eqs. 1-5 over the encoder travel, started at the true start pose), and apply
-    u_R = V + ΔV, u_L = V − ΔV. ``seed`` seeds the start scatter (``start_scatter``, std of x, y
-    (m) and θ (rad)) and the robot's motor and sensor noise."""
+    Fig. 7 (``infrared``'s :meth:`~course_pkg.fuzzy.robot.Infrared.distance`, default the chapter's
+    sensor), eqs. (7)-(9) (:func:`side_sums`), ``controller`` (default :class:`AvoidanceController`)
+    on (FS, LS − RS, φ) → (V, ΔV), and u_R = V + ΔV, u_L = V − ΔV. Returns two floats."""
+    ir = infrared or _INFRARED
+    ls, fs, rs = side_sums(ir.distance(as_float_array("ir_voltages", ir_voltages, (7,))))
+    v, dv = (controller or _CONTROLLER)(fs, ls - rs, as_float("goal_bearing", goal_bearing))
+    return float(v + dv), float(v - dv)
+
+
+def _drive(step, obstacle, goal, seed: int, max_time: float, start_scatter, params: RobotParams | None,
+           stop_on_collision: bool) -> AvoidanceRun:
+    """The run of :func:`run_anticollision` with ``step(ir_voltages (7,), φ) -> (u_R, u_L)`` in the
+    loop; the step's return value is checked (``ValueError`` naming it when unusable)."""
     params = params or RobotParams.from_model()
     seg = as_float_array("obstacle", obstacle, (None, 2, 2))
     g = as_float_array("goal", goal, (2,))
@@ -321,7 +339,6 @@ def run_anticollision(seed: int = 0, max_time: float = 60.0, controller: Avoidan
         raise ValueError(f"start_scatter must be non-negative, got {scatter}")
     T = params.control_period
     steps = int(round(positive("max_time", max_time) / T))
-    controller = controller or AvoidanceController()
     rng = np.random.default_rng(seed)
     pose0 = np.asarray(START_POSE, dtype=float) + scatter * rng.standard_normal(3)
     space = static_space(seg, radius=WALL_RADIUS)
@@ -332,27 +349,92 @@ def run_anticollision(seed: int = 0, max_time: float = 60.0, controller: Avoidan
     reached = False
     for k in range(steps + 1):
         pose = robot.pose
-        d = robot.ir.distance(robot.infrared())
+        volts = robot.infrared()
+        d = robot.ir.distance(volts)
         reached = bool(np.hypot(*(pose[:2] - g)) <= GOAL_TOLERANCE)
-        if reached or k == steps:
+        stop = reached or k == steps or (stop_on_collision and robot.collided)
+        if stop:
             u = (0.0, 0.0)
         else:
-            ls, fs, rs = side_sums(d)
             phi = float(wrap_angle(np.arctan2(g[1] - est[1], g[0] - est[0]) - est[2]))
-            u = tuple(float(x) for x in wheel_voltages(*controller(fs, ls - rs, phi)))
+            u = _checked_voltages(step(volts.copy(), phi))
         t.append(round(k * T, 9))
         poses.append(pose)
         odo.append(est)
         us.append(u)
         irs.append(d)
-        if reached or k == steps:
+        if stop:
             break
         robot.step(*u)
-        step = robot.travel - travel                     # [right, left] rim travel of the period (m)
+        step_travel = robot.travel - travel              # [right, left] rim travel of the period (m)
         travel = robot.travel.copy()
-        est = kinematics_step(est, step[0] / T, step[1] / T, T, params.wheel_base)
+        est = kinematics_step(est, step_travel[0] / T, step_travel[1] / T, T, params.wheel_base)
         est[2] = float(wrap_angle(est[2]))
     pose = np.array(poses)
     clear = clearance(pose, seg, params.length, params.width, WALL_RADIUS)
     return AvoidanceRun(np.array(t), pose, np.array(odo), np.array(us), np.array(irs), reached, robot.collided,
                         float(clear.min()), t[-1] if reached else float("nan"))
+
+
+def _checked_voltages(value) -> tuple:
+    """``value`` as (u_R, u_L), two finite floats, or ``ValueError`` saying what came back."""
+    try:
+        u = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        u = None
+    if u is None or u.shape != (2,) or not np.all(np.isfinite(u)):
+        text = repr(value)
+        raise ValueError(f"step returned {text[:80] + ('…' if len(text) > 80 else '')}: expected (u_right, u_left), "
+                         "two finite voltages (V)")
+    return float(u[0]), float(u[1])
+
+
+def run_anticollision(seed: int = 0, max_time: float = 60.0, controller: AvoidanceController | None = None,
+                      obstacle=OBSTACLE, goal=GOAL, start_scatter=START_SCATTER,
+                      params: RobotParams | None = None) -> AvoidanceRun:
+    """Drive the I90 from about :data:`START_POSE` to ``goal`` (2,) (m) past ``obstacle`` (S, 2, 2)
+    (m) with ``controller`` (default :class:`AvoidanceController`), for at most ``max_time`` (s).
+
+    Every T = 0.1 s: read the seven IR voltages and turn them into distances (Fig. 7), sum them
+    (eqs. 7-9), take the heading error φ = atan2(g_y − ŷ, g_x − x̂) − θ̂ from the dead-reckoned pose
+    (x̂, ŷ, θ̂) (eqs. 1-5 over the encoder travel, started at the true start pose), and apply
+    u_R = V + ΔV, u_L = V − ΔV (:func:`avoidance_voltages`). ``seed`` seeds the start scatter
+    (``start_scatter``, std of x, y (m) and θ (rad)) and the robot's motor and sensor noise."""
+    controller = controller or _CONTROLLER
+    return _drive(lambda volts, phi: avoidance_voltages(volts, phi, controller), obstacle, goal, seed, max_time,
+                  start_scatter, params, stop_on_collision=False)
+
+
+#: The simulator exercise's bounds: reach the goal (body centre within :data:`GOAL_TOLERANCE`),
+#: touch nothing, and take at most this long (s); a run lasts at most :data:`AVOIDANCE_MAX_TIME`.
+AVOIDANCE_TIME_LIMIT = 30.0
+AVOIDANCE_MAX_TIME = 40.0
+
+
+def run_avoidance(step, obstacle, goal, seed: int, max_time: float = AVOIDANCE_MAX_TIME) -> dict:
+    """The anti-collision run (:func:`run_anticollision`, IV.C) with the controller ``step`` in the
+    loop: every T = 0.1 s it gets the seven IR voltages (7,) (V, C..I, noisy) and the goal bearing
+    φ (rad) from the robot's dead reckoning, and returns the wheel voltages (u_R, u_L) (V).
+
+    The I90 starts near the origin heading along +x (``seed`` seeds the start scatter, the motors'
+    and the rangers' noise) and drives past ``obstacle`` (S, 2, 2) (m, wall segments) to ``goal``
+    (2,) (m). The run stops when the body centre is within :data:`GOAL_TOLERANCE` of the goal, at the
+    first touch of a wall, or after ``max_time`` (s). Metrics: ``final_distance_m`` (body centre to
+    goal at the end, m), ``collisions`` (1 if the body touched a wall, else 0), ``time_s`` (time to
+    the goal, s; ``max_time`` if it was not reached), ``min_clearance_m`` (least distance from the
+    body box to a wall over the samples, m; not scored), and ``trace``: ``t`` (K,), ``pose`` (K, 3),
+    ``odometry`` (K, 3), ``u`` (K, 2), ``ir_distances`` (K, 7), ``obstacle``, ``goal``.
+
+    ``ValueError`` if ``step`` returns anything but two finite numbers; exceptions raised by
+    ``step`` propagate."""
+    if not callable(step):
+        raise ValueError(f"step must be callable, got {type(step).__name__}")
+    seg = as_float_array("obstacle", obstacle, (None, 2, 2))
+    g = as_float_array("goal", goal, (2,))
+    run = _drive(step, seg, g, int(seed), max_time, START_SCATTER, None, stop_on_collision=True)
+    final = float(np.hypot(*(run.pose[-1, :2] - g)))
+    return {"final_distance_m": final, "collisions": float(run.collided),
+            "time_s": float(run.time_to_goal) if run.reached_goal else float(max_time),
+            "min_clearance_m": run.min_clearance,
+            "trace": {"t": run.t, "pose": run.pose, "odometry": run.odometry, "u": run.u,
+                      "ir_distances": run.ir_distances, "obstacle": seg, "goal": g}}

@@ -1,6 +1,7 @@
 """Exercises of the fuzzy chapter (notebook ``fuzzy``): the robot's kinematics, the Sugeno
-controller's pieces, the PID it is compared with, and the infrared ranger's conversion, each checked
-against the package's reference on edge cases first, then seeded random inputs.
+controller's pieces, the PID it is compared with, the infrared ranger's calibration, the
+anti-collision system's sums and decision, each checked against the package's reference on edge
+cases first, then seeded random inputs.
 
 The controllers are stateful objects in the package (:class:`~course_pkg.fuzzy.pid.PID`,
 :class:`~course_pkg.fuzzy.sugeno.SugenoController`); the student writes plain functions, so the
@@ -12,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.fuzzy.anticollision import AvoidanceController, side_sums
 from course_pkg.fuzzy.pid import PID
-from course_pkg.fuzzy.robot import Infrared, kinematics_step
+from course_pkg.fuzzy.robot import Infrared, calibrate_infrared, kinematics_step
 from course_pkg.fuzzy.sugeno import SugenoController, triangle_memberships
 from course_pkg.validation import as_float_array
 
@@ -40,10 +42,25 @@ def pid_voltages(errors, kp, ki, kd, period, limit):
     return np.array([pid(float(x)) for x in e], dtype=float)
 
 
-def ir_distance(voltage):
-    """Reference: Fig. 7, the infrared ranger's voltage (V) → distance (m) with the chapter's
-    sensor (k = 0.3309 V m, d0 = 0.02727 m, 10-80 cm)."""
-    return _INFRARED.distance(voltage)
+def ir_distance(voltage, calibration_distances, calibration_voltages):
+    """Reference: Fig. 7 from a calibration, the distance (m) each ``voltage`` (V) stands for on the
+    curve V = k / (d + d0) fitted to the samples (``calibration_distances`` (N,) m,
+    ``calibration_voltages`` (N,) V) by least squares of 1/V on d, clipped to the calibrated range
+    (:func:`~course_pkg.fuzzy.robot.calibrate_infrared`)."""
+    return calibrate_infrared(calibration_distances, calibration_voltages).distance(voltage)
+
+
+_AVOIDANCE = AvoidanceController()
+
+
+def anticollision(distances, heading):
+    """Reference: eqs. (7)-(9) and the reconstructed Fig. 8 decision. The seven IR distances
+    ``distances`` (7,) or (N, 7) (m, C..I) give LS, FS, RS; the 15-rule Sugeno steerer
+    (:class:`~course_pkg.fuzzy.anticollision.AvoidanceController`) on (FS, LS − RS, ``heading``
+    φ (rad)) gives (V, ΔV). Returns (LS, FS, RS, V, ΔV), floats or arrays (N,)."""
+    ls, fs, rs = side_sums(distances)
+    v, dv = _AVOIDANCE(fs, ls - rs, as_float_array("heading", heading))
+    return ls, fs, rs, v, dv
 
 
 def _kinematics_cases(rng):
@@ -166,21 +183,95 @@ def _pid_cases(rng):
     return cases
 
 
+#: Calibration distances (m) of the edge cases: 10 cm to 80 cm in 10 cm steps.
+CAL_D = np.round(np.arange(0.1, 0.81, 0.1), 2)
+
+
+def _noisy_calibration():
+    """Fixed noisy samples (10-80 cm, 15 points, 30 mV of noise) of the chapter's curve."""
+    d = np.linspace(0.1, 0.8, 15)
+    v = _INFRARED.voltage_k / (d + _INFRARED.voltage_d0) + 0.03 * np.random.default_rng(7).standard_normal(15)
+    return np.round(d, 4), np.round(v, 4)
+
+
 def _ir_cases(rng):
     k, d0 = _INFRARED.voltage_k, _INFRARED.voltage_d0
+    cal_v = k / (CAL_D + d0)
+    nd, nv = _noisy_calibration()
+    probe = np.array([0.45, 0.8, 1.2, 2.0])
     cases = [
-        Case((k / (0.3 + d0),), "edge: the voltage of an object at 30 cm"),
-        Case((k / (0.10 + d0),), "edge: the voltage at 10 cm (2.6 V), the near end"),
-        Case((np.array([2.8, 3.0, 5.0]),), "edge: above 2.6 V, nearer than 10 cm: clipped to 0.10 m"),
-        Case((np.array([0.39, 0.2, 0.05]),), "edge: below 0.4 V, farther than 80 cm: clipped to 0.80 m"),
-        Case((0.0,), "edge: 0 V reads as 0.80 m (nothing in sight), not a division by zero"),
-        Case((np.array([-0.3, 0.0, 1.0]),), "edge: a voltage ≤ 0 reads as 0.80 m"),
-        Case((np.array([[0.5, 1.0], [1.5, 2.0]]),), "a 2-D array of voltages keeps its shape"),
-        Case((np.nan,), "bad input: NaN must raise ValueError"),
-        Case((np.array([1.0, np.inf]),), "bad input: an infinite voltage must raise ValueError"),
+        Case((k / (0.3 + d0), CAL_D, cal_v),
+             "edge: noiseless samples of the chapter's curve, an object at 30 cm: the fit gives k = 0.3309 V m, "
+             "d0 = 0.02727 m back"),
+        Case((probe, np.array([0.2, 0.6]), k / (np.array([0.2, 0.6]) + d0)),
+             "edge: two samples only: the line through them (d clipped to 20-60 cm)"),
+        Case((probe, nd, nv), "noisy samples: the least-squares line of 1/V on d (not of d on 1/V)"),
+        Case((np.array([0.3, 1.0, 3.0]), nd[::-1], nv[::-1]),
+             "noisy samples listed far to near: the same fit, whatever the order"),
+        Case((np.array([0.2, 2.8, 5.0]), np.array([0.15, 0.3, 0.45, 0.6]), k / (np.array([0.15, 0.3, 0.45, 0.6]) + d0)),
+             "edge: beyond the calibrated range 15-60 cm: clipped to the nearest and the farthest sample"),
+        Case((np.array([0.0, -0.3, 1.0]), CAL_D, cal_v),
+             "edge: 0 V and a negative voltage read as the farthest calibrated distance (nothing in sight)"),
+        Case((np.array([[0.5, 1.0], [1.5, 2.0]]), nd, nv), "a 2-D array of voltages keeps its shape"),
+        Case((np.array([0.6, 1.4]), np.array([0.12, 0.5, 0.25, 0.7, 0.35]),
+              0.5 / (np.array([0.12, 0.5, 0.25, 0.7, 0.35]) + 0.05)),
+             "another sensor (k = 0.5 V m, d0 = 0.05 m), samples unsorted"),
+        Case((1.0, np.array([0.3, 0.3, 0.3]), np.array([1.0, 1.01, 0.99])),
+             "bad input: one distinct distance only must raise ValueError"),
+        Case((1.0, CAL_D, cal_v[:-1]), "bad input: fewer voltages than distances must raise ValueError"),
+        Case((1.0, CAL_D, np.where(CAL_D > 0.75, 0.0, cal_v)),
+             "bad input: a calibration voltage of 0 must raise ValueError"),
+        Case((1.0, CAL_D, cal_v[::-1]), "bad input: voltages rising with distance must raise ValueError"),
+        Case((1.0, -CAL_D, cal_v), "bad input: negative distances must raise ValueError"),
+        Case((np.nan, CAL_D, cal_v), "bad input: a NaN voltage must raise ValueError"),
+        Case((np.array([1.0, np.inf]), CAL_D, cal_v), "bad input: an infinite voltage must raise ValueError"),
     ]
     for _ in range(4):
-        cases.append(Case((rng.uniform(0.0, 3.0, size=int(rng.integers(1, 10))),), "random voltages in 0-3 V"))
+        kk, dd0 = float(rng.uniform(0.2, 0.6)), float(rng.uniform(0.0, 0.08))
+        n = int(rng.integers(4, 20))
+        d = np.sort(rng.uniform(0.08, 1.0, n))
+        v = kk / (d + dd0) * (1 + 0.03 * rng.standard_normal(n))
+        cases.append(Case((rng.uniform(0.0, 3.0, size=int(rng.integers(1, 10))), d, v),
+                          "random sensor curve, noisy samples and voltages in 0-3 V"))
+    return cases
+
+
+def _anticollision_cases(rng):
+    far = np.full(7, 0.8)
+    near = np.full(7, 0.3)
+    only_e = far.copy()
+    only_e[2] = 0.3
+    left_wall = np.array([0.2, 0.25, 0.8, 0.8, 0.8, 0.8, 0.8])
+    front_right = np.array([0.8, 0.8, 0.8, 0.3, 0.3, 0.2, 0.15])         # wall ahead and to the right
+    between = np.array([0.8, 0.7, 0.5, 0.6, 0.6, 0.75, 0.8])             # FS 1.7, B = −0.15: 2 sets each
+    batch = np.array([far, near, left_wall, front_right])
+    cases = [
+        Case((far, 0.0), "edge: nothing in sight (every ranger 0.8 m), goal ahead: FAR, EVEN, AHEAD: "
+                         "V = FAST 6 V, ΔV = 0 (rule 13)"),
+        Case((near, 0.0), "edge: a wall dead ahead at 0.3 m, sides even, goal ahead: NEAR, EVEN: back off, "
+                          "hard right, the else branch (rule 3)"),
+        Case((near, np.pi / 8), "edge: the same wall, the goal 22.5° to the left: back off, hard left (rule 4)"),
+        Case((front_right, -np.pi / 8), "edge: wall ahead and to the right, the left freer: hard left "
+                                       "whatever the goal's side (rules 5 and 10, ANY heading)"),
+        Case((only_e, 0.0), "E and G are counted twice: only E sees a wall, and both LS and FS drop"),
+        Case((left_wall, 0.0), "front clear, a wall close on the left: cruise on and veer hard right (rule 11)"),
+        Case((far, 2 * np.pi - 0.2), "edge: heading 2π − 0.2 rad wraps to −0.2 rad, the goal to the right"),
+        Case((between, 0.1), "between the sets: FS, balance and heading each between two centres (8 rules fire)"),
+        Case((np.full(7, 0.1), -3.0), "edge: every ranger at its 10 cm minimum: FS = 0.3 m, below NEAR's centre, "
+                                      "saturates"),
+        Case((batch, np.array([0.0, 0.3, -0.5, 1.0])), "a batch (4, 7) of readings with one heading each: arrays (4,)"),
+        Case((np.full(6, 0.8), 0.0), "bad input: 6 distances must raise ValueError"),
+        Case((np.array([0.8, 0.8, -0.1, 0.8, 0.8, 0.8, 0.8]), 0.0),
+             "bad input: a negative distance must raise ValueError"),
+        Case((far, np.nan), "bad input: a NaN heading must raise ValueError"),
+        Case((np.array([0.8, np.nan, 0.8, 0.8, 0.8, 0.8, 0.8]), 0.0), "bad input: a NaN distance must raise ValueError"),
+    ]
+    for _ in range(3):
+        cases.append(Case((rng.uniform(0.1, 0.8, 7), float(rng.uniform(-np.pi, np.pi))),
+                          "random readings in 10-80 cm and goal bearing"))
+    n = int(rng.integers(2, 9))
+    cases.append(Case((rng.uniform(0.1, 0.8, (n, 7)), rng.uniform(-np.pi, np.pi, n)),
+                      "random batch of readings and goal bearings"))
     return cases
 
 
@@ -196,15 +287,18 @@ EXERCISES = [
     Exercise(id="fuzzy.pid_voltages", function="pid_voltages", reference=pid_voltages, make_cases=_pid_cases,
              points=2.0, summary="eq. (6), discretised: the PID's voltages over an error sequence"),
     Exercise(id="fuzzy.ir_distance", function="ir_distance", reference=ir_distance, make_cases=_ir_cases,
-             points=1.0, summary="Fig. 7: infrared voltage → distance, clipped to 10-80 cm"),
+             points=2.0, summary="Fig. 7: calibrate the IR curve V = k/(d + d0) by least squares, convert, clip"),
+    Exercise(id="fuzzy.anticollision", function="anticollision", reference=anticollision,
+             make_cases=_anticollision_cases, points=2.0,
+             summary="eqs. (7)-(9) and Fig. 8: the side sums LS, FS, RS and the 15-rule steering decision"),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
 NOTEBOOKS = {"fuzzy": [e.id for e in EXERCISES]}
 
 
-# Grading (issue 12): the package code behind each reference (calling it is ``used_reference``),
-# the key-idea cases, and all-or-nothing for the one-line sensor curve.
+# Grading (issue 12): the package code behind each reference (calling it is ``used_reference``)
+# and the key-idea cases.
 from course_pkg.checker import with_grading  # noqa: E402
 
 EXERCISES = with_grading(EXERCISES, {
@@ -212,7 +306,11 @@ EXERCISES = with_grading(EXERCISES, {
     "fuzzy.triangle_memberships": dict(key_cases=("halfway", "unevenly", "2-D", "random")),
     "fuzzy.sugeno_output": dict(same_step=(SugenoController,), key_cases=("Table II", "between centres", "row ")),
     "fuzzy.pid_voltages": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
-    "fuzzy.ir_distance": dict(same_step=(Infrared,), partial_credit=False),
+    "fuzzy.ir_distance": dict(same_step=(calibrate_infrared, Infrared), key_cases=("noisy", "beyond", "another sensor",
+                                                                                     "random")),
+    "fuzzy.anticollision": dict(same_step=(side_sums, AvoidanceController),
+                                key_cases=("counted twice", "else branch", "ANY", "wraps", "between the sets", "batch",
+                                           "random")),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -242,10 +340,16 @@ HINTS = {
         "clip the output to ±limit but keep integrating: this PID has no anti-windup.",
     ),
     "fuzzy.ir_distance": (
-        "Fig. 7's curve is a hyperbola: the distance is the sensor constant divided by the voltage, "
-        "minus an offset (k = 0.3309 V m, d0 = 0.02727 m).",
-        "The ranger only measures 10-80 cm: clip the distance to that range (a voltage ≤ 0 reads as "
-        "the far end), keep the input's shape, and reject NaN or infinite voltages with ValueError.",
+        "The curve V = k/(d + d0) is a straight line in the reciprocal voltage: 1/V = d/k + d0/k. Fit "
+        "that line to the samples by least squares, read k and d0 off its slope and intercept, invert.",
+        "Regress 1/V on d (not d on 1/V: with noise they differ), clip the distance to the smallest and "
+        "largest calibration distance, and read a voltage ≤ 0 as the farthest one.",
+    ),
+    "fuzzy.anticollision": (
+        "First the sums of eqs. (7)-(9): E and G belong to two sums each. Then the same zero-order Sugeno "
+        "inference as Table II, over three inputs: FS, the balance LS − RS, and the goal bearing.",
+        "Each rule fires with the product of its three memberships; a rule whose heading is ANY takes "
+        "membership 1 there. Wrap the bearing to (−π, π] before fuzzifying it.",
     ),
 }
 

@@ -16,6 +16,7 @@ so walls stop it; the rangers are ray casts (``course_pkg.planar``).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -161,6 +162,39 @@ class Infrared:
         with np.errstate(divide="ignore"):
             d = np.where(v > 0, self.voltage_k / np.where(v > 0, v, 1.0) - self.voltage_d0, self.max_range)
         return np.clip(d, self.min_range, self.max_range)
+
+
+def calibrate_infrared(distances, voltages, noise_std: float = 0.0) -> Infrared:
+    """Fig. 7's curve from calibration samples: an :class:`Infrared` whose V = k / (d + d0) is fitted
+    to the pairs (``distances`` (N,) m, ``voltages`` (N,) V) and whose range is the calibrated one.
+
+    The law is linear in the reciprocal voltage, 1/V = d/k + d0/k, so the fit is the ordinary
+    least-squares line 1/V_i ≈ a d_i + c (slope a = 1/k, intercept c = d0/k): k = 1/a, d0 = c/a.
+    ``min_range``/``max_range`` are the smallest and largest calibration distance: the converted
+    distance is clipped to what was measured (a curve is not trusted beyond its samples).
+
+    Raises ``ValueError`` unless there are at least two different distances, as many voltages,
+    all finite, the distances ≥ 0, the voltages > 0, and the fitted voltage falls with distance
+    (a > 0)."""
+    d = as_float_array("distances", distances, (None,))
+    v = as_float_array("voltages", voltages, (None,))
+    if len(v) != len(d):
+        raise ValueError(f"voltages must have as many samples as distances ({len(d)}), got {len(v)}")
+    if np.any(d < 0):
+        raise ValueError(f"distances must be non-negative, got {d}")
+    if np.any(v <= 0):
+        raise ValueError(f"voltages must be positive (a sample at 0 V has no distance), got {v}")
+    if len(np.unique(d)) < 2:
+        raise ValueError("distances must hold at least two different values to fit a line")
+    r = 1.0 / v
+    dm, rm = d.mean(), r.mean()
+    a = float(np.sum((d - dm) * (r - rm)) / np.sum((d - dm) ** 2))
+    c = float(rm - a * dm)
+    if not a > 0:
+        raise ValueError(f"the calibration voltages must fall with distance (fitted 1/V slope {a:.4g} 1/(V m))")
+    return dataclasses.replace(Infrared(), min_range=float(d.min()), max_range=float(d.max()),
+                               voltage_k=1.0 / a, voltage_d0=c / a, voltage_noise_std=non_negative("noise_std",
+                                                                                                   noise_std))
 
 
 class I90Robot:
