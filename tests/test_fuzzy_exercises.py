@@ -21,7 +21,9 @@ def _failures(result) -> str:
 
 
 def test_ids_and_notebook():
-    assert list(EX) == ["fuzzy.kinematics_step", "fuzzy.triangle_memberships", "fuzzy.sugeno_output", "fuzzy.pid_voltages", "fuzzy.ir_distance"]
+    assert list(EX) == ["fuzzy.kinematics_step", "fuzzy.triangle_memberships", "fuzzy.sugeno_output",
+                        "fuzzy.pid_voltages", "fuzzy.ir_distance", "fuzzy.anticollision", "fuzzy.avoidance_voltages"]
+    assert [e.id for e in exercises.EXERCISES if e.simulation is not None] == ["fuzzy.avoidance_voltages"]
     assert exercises.NOTEBOOKS == {"fuzzy": list(EX)}
     assert [e.id for e in notebook_exercises("fuzzy")] == list(EX)
     assert get_exercise("fuzzy.sugeno_output").function == "sugeno_output"

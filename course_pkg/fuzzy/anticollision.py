@@ -238,6 +238,8 @@ GOAL_TOLERANCE = 0.15
 #: y = 0.5), so that the left is a dead end and the way round is to the right.
 OBSTACLE = np.array([[[2.0, -0.5], [2.0, 0.5]],
                      [[2.0, 0.5], [1.4, 0.5]]])
+#: The L mirrored in the x axis: the dead end on the right, the way round to the left.
+MIRRORED_OBSTACLE = OBSTACLE * np.array([1.0, -1.0])
 #: Half thickness of the walls (m): pymunk segment radius.
 WALL_RADIUS = 0.01
 #: Start-placement scatter, seeded (m, m, rad): std of x, y and θ about :data:`START_POSE`.
@@ -383,9 +385,12 @@ def _checked_voltages(value) -> tuple:
     except (TypeError, ValueError):
         u = None
     if u is None or u.shape != (2,) or not np.all(np.isfinite(u)):
-        text = repr(value)
-        raise ValueError(f"step returned {text[:80] + ('…' if len(text) > 80 else '')}: expected (u_right, u_left), "
-                         "two finite voltages (V)")
+        if isinstance(value, np.ndarray):
+            text = f"an array of shape {value.shape}"
+        else:
+            text = " ".join(repr(value).split())
+            text = text[:60] + ("…" if len(text) > 60 else "")
+        raise ValueError(f"step returned {text}: expected (u_right, u_left), two finite voltages (V)")
     return float(u[0]), float(u[1])
 
 

@@ -13,7 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
-from course_pkg.fuzzy.anticollision import AvoidanceController, side_sums
+from course_pkg.checker.simulation import Bound, Simulation
+from course_pkg.fuzzy.anticollision import (AVOIDANCE_TIME_LIMIT, GOAL, GOAL_TOLERANCE, MIRRORED_OBSTACLE, OBSTACLE,
+                                            AvoidanceController, avoidance_voltages, run_avoidance, side_sums)
 from course_pkg.fuzzy.pid import PID
 from course_pkg.fuzzy.robot import Infrared, calibrate_infrared, kinematics_step
 from course_pkg.fuzzy.sugeno import SugenoController, triangle_memberships
@@ -275,6 +277,28 @@ def _anticollision_cases(rng):
     return cases
 
 
+def _avoidance_scenarios(rng):
+    """Scenarios (obstacle (S, 2, 2) m, goal (2,) m, seed) of the simulator exercise."""
+    x, c = float(rng.uniform(1.8, 2.3)), float(rng.uniform(-0.25, 0.25))
+    bar = np.array([[[x, c - 0.5], [x, c + 0.5]]])
+    goal = np.array([4.0, float(rng.uniform(-0.3, 0.3))])
+    return [
+        Case((OBSTACLE.copy(), np.array(GOAL), 0),
+             "edge: the paper's L (IV.C), the way round to the right"),
+        Case((MIRRORED_OBSTACLE.copy(), np.array(GOAL), 1),
+             "edge: the mirrored L, the way round to the left"),
+        Case((bar, goal, int(rng.integers(0, 2**31 - 1))),
+             "random: a bar across the path, shifted; the goal off the axis"),
+    ]
+
+
+#: The simulator exercise's bounds (checked on every scenario).
+AVOIDANCE_BOUNDS = (
+    Bound("final_distance_m", "<=", GOAL_TOLERANCE, "m", "final distance to the goal"),
+    Bound("collisions", "<=", 0, "", "collisions with a wall"),
+    Bound("time_s", "<=", AVOIDANCE_TIME_LIMIT, "s", "time to reach the goal"),
+)
+
 EXERCISES = [
     Exercise(id="fuzzy.kinematics_step", function="kinematics_step", reference=kinematics_step,
              make_cases=_kinematics_cases, points=1.0,
@@ -291,6 +315,10 @@ EXERCISES = [
     Exercise(id="fuzzy.anticollision", function="anticollision", reference=anticollision,
              make_cases=_anticollision_cases, points=2.0,
              summary="eqs. (7)-(9) and Fig. 8: the side sums LS, FS, RS and the 15-rule steering decision"),
+    Exercise(id="fuzzy.avoidance_voltages", function="avoidance_voltages", reference=avoidance_voltages,
+             make_cases=_avoidance_scenarios, points=3.0,
+             summary="IV.C in pymunk: your controller drives the I90 round the obstacle to the goal",
+             simulation=Simulation(run=run_avoidance, bounds=AVOIDANCE_BOUNDS)),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -308,6 +336,7 @@ EXERCISES = with_grading(EXERCISES, {
     "fuzzy.pid_voltages": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
     "fuzzy.ir_distance": dict(same_step=(calibrate_infrared, Infrared), key_cases=("noisy", "beyond", "another sensor",
                                                                                      "random")),
+    "fuzzy.avoidance_voltages": dict(same_step=(side_sums, AvoidanceController, Infrared)),
     "fuzzy.anticollision": dict(same_step=(side_sums, AvoidanceController),
                                 key_cases=("counted twice", "else branch", "ANY", "wraps", "between the sets", "batch",
                                            "random")),
@@ -350,6 +379,12 @@ HINTS = {
         "inference as Table II, over three inputs: FS, the balance LS − RS, and the goal bearing.",
         "Each rule fires with the product of its three memberships; a rule whose heading is ANY takes "
         "membership 1 there. Wrap the bearing to (−π, π] before fuzzifying it.",
+    ),
+    "fuzzy.avoidance_voltages": (
+        "Chain what you wrote: the seven voltages become distances (your ir_distance, calibrated on the "
+        "data sheet's samples), then sums and a decision (your anticollision), then wheel voltages.",
+        "The wheels get u_R = V + ΔV and u_L = V − ΔV: ΔV > 0 turns left. A sign slip turns the robot "
+        "toward the crowded side; simulate(...) returns the run's trace to plot where it went.",
     ),
 }
 
