@@ -288,7 +288,9 @@ def test_solutions_are_written_from_the_equations():
     """The solved notebook must not call the package's references (only the checker)."""
     nb = nbformat.read(repo_root() / "solutions" / "fuzzy.ipynb", as_version=4)
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-    assert "course_pkg.fuzzy" not in code and "from course_pkg.checker import check" in code
+    imports = [line for line in code.splitlines() if "course_pkg.fuzzy" in line]
+    assert imports == ["from course_pkg.fuzzy.plots import draw_segments"], imports   # a plotting helper only
+    assert "from course_pkg.checker import check" in code
     assert nb.metadata["course"] == {"chapter": "fuzzy", "notebook": "fuzzy", "role": "solution"}
     for ex in exercises.EXERCISES:
         assert f'check("{ex.id}", {ex.function})' in code
