@@ -23,7 +23,9 @@ side; obstacle on one side → veer away from it; free → drive on toward the g
 
 :func:`run_anticollision` runs it on the I90 in pymunk around the L of :data:`OBSTACLE`. The goal
 bearing comes from the robot's dead reckoning (eqs. 1-5 integrated from the encoders), not from
-the true pose.
+the true pose. One control period of it, voltages in and wheel voltages out, is
+:func:`avoidance_voltages`; :func:`run_avoidance` runs the same loop with any such step in it (the
+chapter's simulator exercise) and returns the metrics it is scored on.
 """
 
 from __future__ import annotations

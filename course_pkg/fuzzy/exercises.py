@@ -336,7 +336,7 @@ EXERCISES = with_grading(EXERCISES, {
     "fuzzy.pid_voltages": dict(same_step=(PID,), key_cases=("I only", "D only", "paper's gains", "anti-windup")),
     "fuzzy.ir_distance": dict(same_step=(calibrate_infrared, Infrared), key_cases=("noisy", "beyond", "another sensor",
                                                                                      "random")),
-    "fuzzy.avoidance_voltages": dict(same_step=(side_sums, AvoidanceController, Infrared)),
+    "fuzzy.avoidance_voltages": dict(same_step=(side_sums, AvoidanceController, Infrared, calibrate_infrared)),
     "fuzzy.anticollision": dict(same_step=(side_sums, AvoidanceController),
                                 key_cases=("counted twice", "else branch", "ANY", "wraps", "between the sets", "batch",
                                            "random")),
