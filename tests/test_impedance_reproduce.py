@@ -73,7 +73,7 @@ def test_exercise_ids_and_notebook():
     ids = [e.id for e in EX.EXERCISES]
     assert ids == EX.NOTEBOOKS["impedance"]
     assert {"impedance.regressor", "impedance.least_squares", "impedance.observer_step", "impedance.contact_force",
-            "impedance.weight_training_load", "impedance.spring_load"} == set(ids)
+            "impedance.computed_torque", "impedance.impedance_force", "impedance.load_torques"} <= set(ids)
 
 
 @pytest.mark.parametrize("exercise", EX.EXERCISES, ids=lambda e: e.id)

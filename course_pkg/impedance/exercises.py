@@ -6,11 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.impedance import computed_torque as _ct
 from course_pkg.impedance import contact_force as _cf
 from course_pkg.impedance import identification as _id
+from course_pkg.impedance import impedance_control as _ic
 from course_pkg.impedance import load_design as _ld
 from course_pkg.impedance import observer as _ob
-from course_pkg.impedance.dynamics import L1, L2, PHI_PAPER
+from course_pkg.impedance.dynamics import L1, L2, PHI_PAPER, inverse_kinematics
+from course_pkg.validation import as_float_array
 
 
 def regressor_reference(theta, dtheta, ddtheta):
@@ -102,30 +105,107 @@ def _force_cases(rng):
     return cases
 
 
-def _weight_cases(rng):
+def computed_torque_reference(ref, theta, dtheta, phi, Kp, Kd, tau_d_hat):
+    """τm of eq. (6), shape (2,) (N m): M̂(θ)[θ̈r + Kp(θr - θ) + Kd(θ̇r - θ̇)] + Ĥθ̇ + Ĝ + B̂ - τ̂d.
+    ref = [θr, θ̇r, θ̈r], shape (3, 2)."""
+    r = as_float_array("ref", ref, (3, 2))
+    return _ct.computed_torque(r[0], r[1], r[2], theta, dtheta, phi, Kp, Kd, tau_d_hat)
+
+
+def _ct_cases(rng):
+    phi, kp, kd, z = PHI_PAPER.copy(), np.array([400.0, 400.0]), np.array([40.0, 40.0]), np.zeros(2)
+    bent = np.array([0.7, 1.1])
+    rest = np.array([bent, z, z])
     cases = [
-        Case((40.0, 10.0, 0.3, 10.0), "edge: the paper's biceps numbers (Ê/F̂ = 0.25 <= ĥ)"),
-        Case((40.0, 20.0, 0.3, 10.0), "edge: the height limit binds (the 'otherwise' branch)"),
-        Case((40.0, 12.0, 0.3, 10.0), "edge: Ê/F̂ = ĥ exactly"),
-        Case((-40.0, 10.0, 0.3, 10.0), "bad input: negative force limit must raise ValueError"),
-        Case((40.0, 10.0, 0.0, 10.0), "bad input: zero height limit must raise ValueError"),
+        Case((np.zeros((3, 2)), z, z, phi, kp, kd, z), "edge: hanging at rest on the reference (τm = 0)"),
+        Case((rest, bent, z, phi, kp, kd, z), "edge: holding a bent pose at rest (τm = G)"),
+        Case((np.array([[0.5, 0.0], [1.0, -0.5], [2.0, 1.0]]), np.array([0.45, 0.0]), np.array([0.8, -0.6]), phi, kp,
+              kd, np.array([1.0, -2.0])), "edge: straight arm θ2 = 0, moving"),
+        Case((np.array([bent, [1.5, 0.0], z]), bent + 0.05, np.array([1.2, 0.0]), phi, kp, kd, z),
+             "edge: elbow at rest (sgn θ̇2 = 0), shoulder swinging (Coriolis key case)"),
+        Case((np.array([bent, [0.8, 2.0], [-1.0, 3.0]]), bent - 0.1, np.array([2.0, -1.0]), phi, kp, kd,
+              np.array([3.0, 1.5])), "edge: θ̇1 ≠ θ̇2 (Coriolis key case), with a disturbance estimate"),
+        Case((rest, bent, z, phi, np.array([-1.0, 400.0]), kd, z), "bad input: negative Kp must raise ValueError"),
+        Case((rest, np.array([np.nan, 1.0]), z, phi, kp, kd, z), "bad input: NaN angle must raise ValueError"),
+        Case((rest[:2], bent, z, phi, kp, kd, z), "bad input: ref of shape (2, 2) must raise ValueError"),
+        Case((rest, bent, z, np.array([0.49, -0.1, 0.16, 13.6, 4.4, 3.0, 1.0, 1.5, 0.5]), kp, kd, z),
+             "bad input: phi with a non-positive-definite mass matrix must raise ValueError"),
     ]
     for _ in range(6):
-        cases.append(Case((float(rng.uniform(10, 100)), float(rng.uniform(2, 40)), float(rng.uniform(0.1, 0.6)), 9.81),
-                          "random limits"))
+        ref = np.array([rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2), rng.uniform(-10, 10, 2)])
+        cases.append(Case((ref, rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2), phi * rng.uniform(0.8, 1.2, 9),
+                           rng.uniform(50, 500, 2), rng.uniform(5, 50, 2), rng.uniform(-5, 5, 2)),
+                          "random state, reference, gains and model"))
     return cases
 
 
-def _spring_cases(rng):
+def computed_torque_printed_h21(ref, theta, dtheta, phi, Kp, Kd, tau_d_hat):
+    """Eq. (6) with the first printed H21 = m2 l1 k2 sin θ2 θ̇2 (the erratum kept)."""
+    tau = computed_torque_reference(ref, theta, dtheta, phi, Kp, Kd, tau_d_hat).copy()
+    w = np.asarray(dtheta, dtype=float)
+    h = float(np.asarray(phi, dtype=float)[2]) * np.sin(float(np.asarray(theta, dtype=float)[1]))
+    tau[1] += h * w[1] * w[0] - h * w[0] * w[0]
+    return tau
+
+
+def impedance_force_reference(F, p, dp, x0, dx0, Mz, Bz, Kz, gz, dt):
+    """One period of eqs. (14)-(16) driven by the force F: (p̈r, ṗr next, pr next), each shape (2,)."""
+    return _ic.impedance_step(F, p, dp, x0, dx0, Mz, Bz, Kz, gz, dt)
+
+
+def _impedance_cases(rng):
+    z = np.zeros(2)
+    m, b, k, g = np.array([4.0, 4.0]), np.array([50.0, 50.0]), np.array([80.0, 80.0]), np.array([10.0, 0.0])
+    x0 = np.array([0.2, 0.2])
     cases = [
-        Case((40.0, 10.0, 0.6), "edge: the paper's shoulder numbers (2Ê/F̂ = 0.5 <= Δx̂)"),
-        Case((40.0, 10.0, 0.3), "edge: the stroke limit binds (the 'otherwise' branch)"),
-        Case((40.0, 10.0, 0.5), "edge: 2Ê/F̂ = Δx̂ exactly"),
-        Case((40.0, -1.0, 0.5), "bad input: negative energy must raise ValueError"),
+        Case((z, x0, z, x0, z, m, b, k, z, 1e-3), "edge: at rest at x0, no force, no gravity (nothing moves)"),
+        Case((np.array([-40.0, 0.0]), np.array([0.45, 0.4]), z, x0, z, m, b, np.zeros(2), g, 1e-3),
+             "edge: the user holds the 4 kg virtual weight (F = -Mz g_z: no acceleration)"),
+        Case((np.array([5.0, -3.0]), np.array([0.3, 0.5]), np.array([0.1, -0.2]), x0, np.array([0.05, 0.0]), m, b,
+              np.zeros(2), z, 2e-3), "edge: a pure damper (Kz = 0), moving rest point"),
+        Case((np.array([10.0, 10.0]), np.array([0.2, 0.6]), z, x0, z, m, b, k, z, 1e-3),
+             "edge: the stretched spring at rest (the semi-implicit update moves pr already)"),
+        Case((z, x0, z, x0, z, np.array([0.0, 4.0]), b, k, z, 1e-3), "bad input: Mz = 0 must raise ValueError"),
+        Case((z, x0, z, x0, z, m, np.array([0.0, 50.0]), np.array([0.0, 80.0]), z, 1e-3),
+             "bad input: Bz = Kz = 0 on an axis must raise ValueError"),
+        Case((z, x0, z, x0, z, m, b, k, z, 0.0), "bad input: dt = 0 must raise ValueError"),
+        Case((np.array([np.nan, 0.0]), x0, z, x0, z, m, b, k, z, 1e-3), "bad input: NaN force must raise ValueError"),
     ]
     for _ in range(6):
-        cases.append(Case((float(rng.uniform(10, 100)), float(rng.uniform(2, 40)), float(rng.uniform(0.1, 0.8))),
-                          "random limits"))
+        cases.append(Case((rng.uniform(-40, 40, 2), rng.uniform(0.1, 0.6, 2), rng.uniform(-0.5, 0.5, 2),
+                           rng.uniform(0.1, 0.6, 2), rng.uniform(-0.3, 0.3, 2), rng.uniform(0.5, 8, 2),
+                           rng.uniform(0, 80, 2), rng.uniform(1, 200, 2), rng.uniform(-10, 10, 2),
+                           float(rng.choice([1e-3, 2e-3, 5e-4]))), "random force, state and impedance"))
+    return cases
+
+
+def load_torques_reference(theta, load, F_max, E_max, range_max, x0, l1, l2):
+    """(design [M, h] or [k, Δx], τ = Jᵀ(θ) F_load shape (n, 2)) of §V-A's loads over a trajectory."""
+    return _ld.load_torques(theta, load, F_max, E_max, range_max, x0, l1, l2)
+
+
+def _load_cases(rng):
+    x0 = np.array([0.2, 0.2])
+    lift = np.column_stack([np.full(5, 0.5), np.linspace(0.3, 1.5, 5)])
+    at_rest = np.array([inverse_kinematics(x0), inverse_kinematics([0.2, 0.45])])
+    cases = [
+        Case((np.zeros((3, 2)), "mass", 40.0, 10.0, 0.3, x0, L1, L2),
+             "edge: mass, arm hanging straight down (the weight pulls along the arm: τ = 0)"),
+        Case((lift, "mass", 40.0, 10.0, 0.3, x0, L1, L2), "edge: the paper's biceps numbers (Ê/F̂ = 0.25 <= ĥ)"),
+        Case((lift, "mass", 40.0, 20.0, 0.3, x0, L1, L2), "edge: the height limit binds (the corrected 'otherwise')"),
+        Case((at_rest, "spring", 40.0, 10.0, 0.6, x0, L1, L2), "edge: spring, first pose at the rest point (τ = 0 there)"),
+        Case((lift, "spring", 40.0, 10.0, 0.3, x0, L1, L2), "edge: the spring's stroke limit binds ('otherwise')"),
+        Case((lift, "damper", 40.0, 10.0, 0.3, x0, L1, L2), "bad input: unknown load 'damper' must raise ValueError"),
+        Case((np.array([0.5, 1.0]), "mass", 40.0, 10.0, 0.3, x0, L1, L2),
+             "bad input: theta of shape (2,) instead of (n, 2) must raise ValueError"),
+        Case((lift, "spring", -40.0, 10.0, 0.3, x0, L1, L2), "bad input: negative force limit must raise ValueError"),
+    ]
+    for _ in range(6):
+        n = int(rng.integers(4, 30))
+        th = np.column_stack([rng.uniform(-1.5, 1.5, n), rng.uniform(0.2, 2.6, n)])
+        cases.append(Case((th, str(rng.choice(["mass", "spring"])), float(rng.uniform(10, 100)),
+                           float(rng.uniform(2, 40)), float(rng.uniform(0.1, 0.8)), rng.uniform(0.1, 0.5, 2),
+                           float(rng.uniform(0.3, 0.6)), float(rng.uniform(0.3, 0.6))), "random trajectory and limits"))
     return cases
 
 
@@ -138,11 +218,14 @@ EXERCISES = [
              make_cases=_observer_cases, points=2.0, summary="one step of the integration-by-parts observer (eqs. 8, 10-12)"),
     Exercise(id="impedance.contact_force", function="contact_force", reference=contact_force_reference,
              make_cases=_force_cases, points=2.0, summary="joint torque to handle force, eq. (9), with θ2 = 0"),
-    Exercise(id="impedance.weight_training_load", function="weight_training_load",
-             reference=_ld.weight_training_load, make_cases=_weight_cases, points=1.0,
-             summary="mass and lift height from the user's limits (§V-A, corrected 'otherwise')"),
-    Exercise(id="impedance.spring_load", function="spring_load", reference=_ld.spring_load,
-             make_cases=_spring_cases, points=1.0, summary="spring stiffness and stroke from the user's limits (§V-A)"),
+    Exercise(id="impedance.computed_torque", function="computed_torque", reference=computed_torque_reference,
+             make_cases=_ct_cases, points=2.0, summary="the computed-torque law with disturbance compensation (eq. 6)"),
+    Exercise(id="impedance.impedance_force", function="impedance_force", reference=impedance_force_reference,
+             make_cases=_impedance_cases, points=2.0,
+             summary="one period of the impedance law driven by the force (eqs. 13-16)"),
+    Exercise(id="impedance.load_torques", function="load_torques", reference=load_torques_reference,
+             make_cases=_load_cases, points=2.0,
+             summary="§V-A's mass or spring from the user's limits, rendered as joint torques Jᵀ F over a trajectory"),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -168,8 +251,11 @@ EXERCISES = with_grading(EXERCISES, {
     "impedance.least_squares": dict(same_step=(_id.least_squares, _id.identify)),
     "impedance.observer_step": dict(same_step=(_ob.ibp_observer_step, _ob.IBPObserver)),
     "impedance.contact_force": dict(same_step=(_cf.contact_force,)),
-    "impedance.weight_training_load": dict(partial_credit=False),
-    "impedance.spring_load": dict(partial_credit=False),
+    "impedance.computed_torque": dict(same_step=(_ct.computed_torque, _ct.computed_torque_fast),
+                                      key_cases=("Coriolis key case",), erratum=computed_torque_printed_h21),
+    "impedance.impedance_force": dict(same_step=(_ic.impedance_step, _ic.impedance_acceleration,
+                                                 _ic.ImpedanceController)),
+    "impedance.load_torques": dict(same_step=(_ld.load_torques, _ld.weight_training_load, _ld.spring_load)),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -198,17 +284,24 @@ HINTS = {
         "Near θ2 = 0 (|sin θ2| < 0.05) Jᵀ is singular: only the force across the straight arm is seen, "
         "from τ1 over the arm's full length. A folded arm (θ2 near π) is a ValueError.",
     ),
-    "impedance.weight_training_load": (
-        "The mass is set by the force limit (its weight M g is F̂); the height by the energy limit "
-        "(lifting M g by h stores M g h), unless the user's range ĥ is smaller.",
-        "The printed 'otherwise' branch is corrected: h is the smaller of Ê/F̂ and ĥ. "
-        "Non-positive limits are bad input (ValueError).",
+    "impedance.computed_torque": (
+        "Eq. (6) cancels the model's dynamics and replaces them by a PD law on the tracking error: "
+        "the bracket is the acceleration you want, M̂ turns it into torque, and Ĥθ̇ + Ĝ + B̂ - τ̂d "
+        "adds what the arm needs at zero acceleration (all evaluated at the measured θ, θ̇).",
+        "Ĥθ̇ + Ĝ + B̂ is Λ(θ, θ̇, 0) φ. The paper prints H21 twice: the one with θ̇1 is right "
+        "(Ĥθ̇'s second entry is m2 l1 k2 sin θ2 θ̇1²). Gains must be positive.",
     ),
-    "impedance.spring_load": (
-        "A spring k compressed by Δx pushes back with k Δx and stores k Δx² / 2: set both to the "
-        "user's limits F̂ and Ê and solve for k and Δx.",
-        "If the stroke that solves both, 2Ê/F̂, exceeds the range Δx̂, the range binds: stroke Δx̂, "
-        "stiffness from the force limit alone.",
+    "impedance.impedance_force": (
+        "Eq. (14) is Newton's law of the virtual mass-spring-damper: the force F, minus the damper's "
+        "and the spring's reaction relative to the rest point x0, divided by Mz, plus the virtual gravity g_z.",
+        "Integrate (15)-(16) by semi-implicit Euler: first the velocity with the new acceleration, "
+        "then the position with the new velocity. Mz must be positive; Bz and Kz not both zero on an axis.",
+    ),
+    "impedance.load_torques": (
+        "First design the load from the user's limits (§V-A): the mass from F̂ = M g and the height "
+        "from Ê = M g h, or the spring from F̂ = k Δx and Ê = k Δx²/2; a range limit can bind ('otherwise').",
+        "A force F at the handle loads the joints with τ = Jᵀ(θ) F (the dual of eq. 9): the weight is "
+        "[M g, 0] with x down (g = 10 m/s²), the spring -k (p(θ) - x0). Do it for every row of θ at once.",
     ),
 }
 

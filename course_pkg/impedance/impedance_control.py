@@ -153,3 +153,24 @@ def ik_fast(x: float, y: float, a: float, b: float) -> tuple:
     c2 = 1.0 if c2 > 1.0 else (-1.0 if c2 < -1.0 else c2)
     t2 = math.acos(c2)
     return math.atan2(y, x) - math.atan2(b * math.sin(t2), a + b * c2), t2
+
+
+def impedance_step(F, p, dp, x0, dx0, Mz, Bz, Kz, gz, dt: float):
+    """One control period of the impedance law (14)-(16), without the workspace saturation of
+    :class:`ImpedanceController`::
+
+        p̈r = Mz⁻¹ [F - Bz (ṗr - ẋ0) - Kz (pr - x0)] + g_z          (14)
+        ṗr ← ṗr + dt p̈r                                            (15)
+        pr ← pr + dt ṗr   (with the new ṗr: semi-implicit Euler)     (16)
+
+    F (N), p = pr (m), dp = ṗr (m/s), x0 (m), dx0 (m/s), gz (m/s²): shape (2,); Mz (kg), Bz (N s/m),
+    Kz (N/m): the diagonals, shape (2,); dt (s). Returns ``(p̈r, ṗr_next, pr_next)``, arrays of
+    shape (2,). Raises ``ValueError`` for Mz not positive, negative Bz or Kz, Bz and Kz both zero on
+    an axis (eq. 14 would not settle), or dt not positive.
+    """
+    a = impedance_acceleration(F, p, dp, x0, dx0, Mz, Bz, Kz, gz)
+    if np.any(np.asarray(Bz, dtype=float) + np.asarray(Kz, dtype=float) <= 0):
+        raise ValueError(f"Bz and Kz must not both be zero on an axis (eq. 14 would not settle), got Bz={Bz}, Kz={Kz}")
+    h = positive("dt", dt)
+    v = np.asarray(dp, dtype=float) + h * a
+    return a, v, np.asarray(p, dtype=float) + h * v

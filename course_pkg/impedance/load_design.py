@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from course_pkg.validation import positive
+from course_pkg.validation import as_float_array, positive
 
 #: The gravity of the virtual mass in the biceps experiment (g_z = [10 0]ᵀ m/s²).
 G_VIRTUAL = 10.0
@@ -160,3 +160,41 @@ def spring_load_dynamic(F_max, E_max, M, B, stroke_time, margin=DESIGN_MARGIN):
     dx = brentq(lambda d: stroke_peak_force(MM, B, stiffness(d), 0.0, d, T) - F, 1e-6 * E / F, 0.999 * dx_top,
                 xtol=1e-12)
     return float(stiffness(dx)), float(dx)
+
+
+#: The loads :func:`load_torques` renders.
+LOADS = ("mass", "spring")
+
+
+def load_torques(theta, load, F_max, E_max, range_max, x0, l1, l2):
+    """The designed load (§V-A) and the joint torques that render it along a trajectory.
+
+    ``load`` = ``"mass"``: (M, h) = :func:`weight_training_load` (g = 10 m/s², the biceps
+    experiment's g_z); the handle force is the weight F = [M g, 0] (x points down).
+    ``load`` = ``"spring"``: (k, Δx) = :func:`spring_load`; F = -k (p(θ) - x0), p the handle position
+    (forward kinematics). The motors render F at the handle with τ = Jᵀ(θ) F at every sample
+    (static duality, the inverse of eq. 9).
+
+    theta : joint trajectory (rad), shape (n, 2); F_max (N), E_max (J), range_max (m: ĥ or Δx̂);
+    x0 : the spring's rest point (m), shape (2,) (unused for the mass); l1, l2 (m).
+    Returns ``(design, tau)``: design = [M, h] or [k, Δx], shape (2,), and tau, shape (n, 2) (N m).
+    """
+    from course_pkg.impedance.dynamics import _lengths
+
+    th = as_float_array("theta", theta, (None, 2))
+    if load not in LOADS:
+        raise ValueError(f"load must be one of {LOADS}, got {load!r}")
+    c = as_float_array("x0", x0, (2,))
+    a, b = _lengths(l1, l2)
+    s1, c1 = np.sin(th[:, 0]), np.cos(th[:, 0])
+    s12, c12 = np.sin(th[:, 0] + th[:, 1]), np.cos(th[:, 0] + th[:, 1])
+    if load == "mass":
+        design = np.array(weight_training_load(F_max, E_max, range_max, G_VIRTUAL))
+        F = np.broadcast_to([design[0] * G_VIRTUAL, 0.0], th.shape)
+    else:
+        design = np.array(spring_load(F_max, E_max, range_max))
+        p = np.stack([a * c1 + b * c12, a * s1 + b * s12], axis=1)
+        F = -design[0] * (p - c)
+    tau = np.stack([(-a * s1 - b * s12) * F[:, 0] + (a * c1 + b * c12) * F[:, 1],
+                    -b * s12 * F[:, 0] + b * c12 * F[:, 1]], axis=1)
+    return design, tau
