@@ -129,7 +129,7 @@ def _ct_cases(rng):
         Case((rest, np.array([np.nan, 1.0]), z, phi, kp, kd, z), "bad input: NaN angle must raise ValueError"),
         Case((rest[:2], bent, z, phi, kp, kd, z), "bad input: ref of shape (2, 2) must raise ValueError"),
         Case((rest, bent, z, np.array([0.49, -0.1, 0.16, 13.6, 4.4, 3.0, 1.0, 1.5, 0.5]), kp, kd, z),
-             "bad input: phi with a non-positive-definite mass matrix must raise ValueError"),
+             "bad input: phi whose mass matrix is not positive definite must raise ValueError"),
     ]
     for _ in range(6):
         ref = np.array([rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2), rng.uniform(-10, 10, 2)])
