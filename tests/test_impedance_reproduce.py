@@ -73,10 +73,14 @@ def test_exercise_ids_and_notebook():
     ids = [e.id for e in EX.EXERCISES]
     assert ids == EX.NOTEBOOKS["impedance"]
     assert {"impedance.regressor", "impedance.least_squares", "impedance.observer_step", "impedance.contact_force",
-            "impedance.computed_torque", "impedance.impedance_force", "impedance.load_torques"} <= set(ids)
+            "impedance.computed_torque", "impedance.impedance_force", "impedance.load_torques",
+            "impedance.force_estimate"} == set(ids)
 
 
-@pytest.mark.parametrize("exercise", EX.EXERCISES, ids=lambda e: e.id)
+UNIT_EXERCISES = [e for e in EX.EXERCISES if e.simulation is None]   # the simulator one: test_impedance_exercises
+
+
+@pytest.mark.parametrize("exercise", UNIT_EXERCISES, ids=lambda e: e.id)
 def test_reference_passes_and_cases_include_edges_and_errors(exercise):
     result = run_checks(exercise, exercise.reference)
     assert result.status == "passed", result.message
@@ -85,7 +89,7 @@ def test_reference_passes_and_cases_include_edges_and_errors(exercise):
     assert sum(exercise.expected(c).error == "ValueError" for c in cases) >= 1
 
 
-@pytest.mark.parametrize("exercise", EX.EXERCISES, ids=lambda e: e.id)
+@pytest.mark.parametrize("exercise", UNIT_EXERCISES, ids=lambda e: e.id)
 def test_a_wrong_answer_fails(exercise):
     def wrong(*args):
         out = exercise.reference(*args)

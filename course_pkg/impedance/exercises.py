@@ -6,8 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.checker.simulation import Bound, Simulation
 from course_pkg.impedance import computed_torque as _ct
 from course_pkg.impedance import contact_force as _cf
+from course_pkg.impedance import force_loop as _fl
 from course_pkg.impedance import identification as _id
 from course_pkg.impedance import impedance_control as _ic
 from course_pkg.impedance import load_design as _ld
@@ -209,6 +211,14 @@ def _load_cases(rng):
     return cases
 
 
+def _force_scenarios(rng):
+    """The three loops of :data:`course_pkg.impedance.force_loop.SCENARIOS` (deterministic: rng unused)."""
+    return [Case((name,), _fl.SCENARIOS[name]["label"]) for name in _fl.SCENARIOS]
+
+
+#: The simulator exercise's bound: RMS force error after the observer's start-up (N).
+FORCE_RMSE_BOUND_N = 2.0
+
 EXERCISES = [
     Exercise(id="impedance.regressor", function="regressor", reference=regressor_reference,
              make_cases=_regressor_cases, points=2.0, summary="the identification regressor Λ (eq. 3), shape (2, 9)"),
@@ -226,6 +236,11 @@ EXERCISES = [
     Exercise(id="impedance.load_torques", function="load_torques", reference=load_torques_reference,
              make_cases=_load_cases, points=2.0,
              summary="§V-A's mass or spring from the user's limits, rendered as joint torques Jᵀ F over a trajectory"),
+    Exercise(id="impedance.force_estimate", function="force_estimate", reference=_fl.force_estimate,
+             make_cases=_force_scenarios, points=3.0,
+             summary="the sensorless force sensor (observer + eq. 9) in the DART loop of §VI-C",
+             simulation=Simulation(run=_fl.run_force_estimate, bounds=(
+                 Bound("force_rmse_N", "<=", FORCE_RMSE_BOUND_N, "N", "RMS force-estimate error"),))),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -256,6 +271,7 @@ EXERCISES = with_grading(EXERCISES, {
     "impedance.impedance_force": dict(same_step=(_ic.impedance_step, _ic.impedance_acceleration,
                                                  _ic.ImpedanceController)),
     "impedance.load_torques": dict(same_step=(_ld.load_torques, _ld.weight_training_load, _ld.spring_load)),
+    "impedance.force_estimate": dict(same_step=(_ob.ibp_observer_step, _ob.IBPObserver, _cf.contact_force)),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -302,6 +318,13 @@ HINTS = {
         "from Ê = M g h, or the spring from F̂ = k Δx and Ê = k Δx²/2; a range limit can bind ('otherwise').",
         "A force F at the handle loads the joints with τ = Jᵀ(θ) F (the dual of eq. 9): the weight is "
         "[M g, 0] with x down (g = 10 m/s²), the spring -k (p(θ) - x0). Do it for every row of θ at once.",
+    ),
+    "impedance.force_estimate": (
+        "The loop calls you once per control period with what the device measures (θ, θ̇ from the "
+        "encoders, the motor torque τm): run one sample of your observer (exercise 3, the paper's φ and "
+        "Ko = 30 1/s, the period dt you are given), then turn τ̂d into the handle force with eq. (9) (exercise 4).",
+        "Return (F̂, state) and keep everything the observer needs in state: the loop hands it back "
+        "unchanged next period (it starts as np.zeros(4)). Eq. (2) prints τd = [τd1 τd1]: each joint has its own.",
     ),
 }
 

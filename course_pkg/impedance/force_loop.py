@@ -40,10 +40,10 @@ SETTLE = 0.3
 SCENARIOS = {
     "table3": dict(label="Table III's user pushing on a slow swing (§VI-C), 1 ms",
                    centre=(0.6, 1.2), amplitude=(0.4, 0.4), omega=(0.5 * math.pi, 0.45 * math.pi),
-                   force="profile", dt=1e-3, T=2.0),
+                   force="profile", dt=1e-3, T=1.5),
     "steady": dict(label="a steady push of (15, -8) N on a fast swing, 1 ms",
                    centre=(0.9, 1.0), amplitude=(0.5, 0.3), omega=(math.pi, 0.9 * math.pi),
-                   force="steady", dt=1e-3, T=1.5),
+                   force="steady", dt=1e-3, T=1.2),
     "coarse": dict(label="the user pulls up and sideways, 4 ms control period",
                    centre=(0.4, 1.4), amplitude=(0.3, 0.3), omega=(0.6 * math.pi, 0.8 * math.pi),
                    force="pull", dt=4e-3, T=2.0),
@@ -72,7 +72,7 @@ def force_estimate(state, theta, dtheta, tau_m, dt):
 
 
 def _check_estimate(value, t):
-    if not (isinstance(value, tuple) and len(value) == 2):
+    if not (isinstance(value, (tuple, list)) and len(value) == 2):
         raise ValueError(f"step returned {type(value).__name__} at t = {t:.3f} s: expected a pair (F_hat, state)")
     try:
         f = np.asarray(value[0], dtype=float)
