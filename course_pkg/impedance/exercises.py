@@ -324,7 +324,7 @@ HINTS = {
         "encoders, the motor torque τm): run one sample of your observer (exercise 3, the paper's φ and "
         "Ko = 30 1/s, the period dt you are given), then turn τ̂d into the handle force with eq. (9) (exercise 4).",
         "Return (F̂, state) and keep everything the observer needs in state: the loop hands it back "
-        "unchanged next period (it starts as np.zeros(4)). Eq. (2) prints τd = [τd1 τd1]: each joint has its own.",
+        "unchanged next period (it starts as four zeros). Eq. (2) prints τd = [τd1 τd1]: each joint has its own.",
     ),
 }
 
