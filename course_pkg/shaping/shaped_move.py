@@ -15,7 +15,7 @@ differences.
 :data:`SCENARIOS` are the shoulder (joint 2) moves of the check: ``(joint, ((payload_kg, move_rad), ...))``:
 a move out empty, the cup picked up, a move back with it (or the reverse).
 
-Metrics (see :func:`run_shaped_move`): ``vibration_ratio`` = the largest ``|q_j(t) - q_j,rest|`` of
+Metrics (see :func:`run_shaped_moves`): ``vibration_ratio`` = the largest ``|q_j(t) - q_j,rest|`` of
 the moved link for ``t >= SETTLE_TIME`` (from the move's start) divided by the same number for the
 unshaped command
 (``q_j,rest`` the closed loop's rest under the unshaped command's final value, the target); ``move_time_s``
@@ -62,7 +62,8 @@ def scenarios(rng: np.random.Generator) -> list:
     down in between)."""
     from course_pkg.checker import Case
 
-    cases = [Case((1, ((0.0, 0.8), (0.5, -0.6))), "edge: shoulder up 0.8 rad empty, then down 0.6 rad with a 0.5 kg cup"),
+    cases = [Case((1, ((0.0, 0.8), (0.5, -0.6))),
+                  "edge: shoulder up 0.8 rad empty, then down 0.6 rad with a 0.5 kg cup"),
              Case((1, ((0.0, -0.8), (0.5, 0.5))), "edge: shoulder down 0.8 rad empty, then up 0.5 rad with the cup")]
     sign = float(rng.choice([-1.0, 1.0]))
     first, second = float(rng.uniform(0.5, 0.8)), float(rng.uniform(0.5, 0.8))
@@ -187,7 +188,8 @@ def run_shaped_moves(shaped_command, joint: int, moves) -> dict:
         try:
             cmd = np.asarray(out, dtype=float)
         except (TypeError, ValueError):
-            raise ValueError(f"step returned {type(out).__name__}: expected an array of shape ({command.size},)") from None
+            raise ValueError(f"step returned {type(out).__name__}: expected an array of shape "
+                             f"({command.size},)") from None
         if cmd.shape != command.shape:
             raise ValueError(f"step returned an array of shape {cmd.shape}: expected ({command.size},), one sample "
                              "per sample of the command")
