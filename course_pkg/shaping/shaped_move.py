@@ -1,5 +1,5 @@
 """The simulator exercise of the shaping chapter: a student's ``shaped_command`` drives the elastic
-arm (DART link side, eqs. 1-3) through one rest-to-rest joint move, and the check scores the
+arm (DART link side, eqs. 1-3) through rest-to-rest joint moves, and the check scores the
 residual link vibration after the move and the time the shaped command takes.
 
 One scenario makes moves of one joint of the Table II arm one after the other (the first from the
