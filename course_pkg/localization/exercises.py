@@ -11,29 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
-from course_pkg.localization.features import abd_labels, abd_threshold, fit_line, iepf_split, particle_weights_rho_alpha
+from course_pkg.localization.features import abd_labels, fit_line, iepf_split, particle_weights_rho_alpha
+from course_pkg.localization.pf import particle_filter_step
 from course_pkg.localization.resampling import residual_counts, rsr_counts, systematic_counts
+from course_pkg.localization.robot import dead_reckoning, wrap_angle
 
 DA = np.radians(1.0)      # the chapter scanner's beam spacing
 LAM = np.radians(10.0)
 SIGMA = 0.01
-
-
-def _threshold_cases(rng):
-    cases = [
-        Case((0.0, DA, LAM, SIGMA), "edge: r_n = 0 leaves only the noise term 3 δr"),
-        Case((5.0, DA, LAM, SIGMA), "the chapter's scanner at 5 m"),
-        Case((np.array([0.5, 1.0, 2.0, 8.0]), DA, LAM, SIGMA), "an array of ranges"),
-        Case((2.0, DA, LAM, 0.0), "no noise: δr = 0"),
-        Case((2.0, 0.2, 0.2, SIGMA), "bad input: λ = Δα must raise ValueError"),
-        Case((2.0, DA, LAM, -0.01), "bad input: negative δr must raise ValueError"),
-        Case((-1.0, DA, LAM, SIGMA), "bad input: negative range must raise ValueError"),
-    ]
-    for _ in range(4):
-        da = float(rng.uniform(0.002, 0.03))
-        cases.append(Case((rng.uniform(0.1, 10, size=3), da, float(rng.uniform(0.1, 0.5)),
-                           float(rng.uniform(0, 0.03))), "random ranges and parameters"))
-    return cases
 
 
 def _wall_ranges(n, dist, angle0, da):
@@ -52,7 +37,18 @@ def _labels_cases(rng):
         Case((two_walls, DA, LAM, SIGMA), "a near wall, then a far one: two clusters"),
         Case((grazing, DA, LAM, SIGMA), "a wall at a grazing angle"),
         Case((np.array([2.0, 2.0, 5.0, 5.0, 2.0]), DA, LAM, SIGMA), "jumps in and out"),
+        Case((np.array([1.0, 1.0, 1.0, 1.5, 1.5, 8.0, 8.0, 8.5, 8.5]), DA, LAM, SIGMA),
+             "threshold grows with the range: a 0.5 m step breaks near the sensor, not at 8 m"),
+        Case((np.array([4.0, 4.0, 4.5, 4.5, 4.0, 4.0]), DA, LAM, SIGMA),
+             "threshold at the earlier beam's range r_n: 4 → 4.5 m breaks, 4.5 → 4 m does not"),
+        Case((np.array([1.0, 1.0, 1.14, 1.14, 1.28]), DA, LAM, 0.0),
+             "no noise (δr = 0): 14 cm steps at 1 m break"),
+        Case((np.array([1.0, 1.0, 1.14, 1.14, 1.28]), DA, LAM, 0.02),
+             "noise δr = 2 cm: 3 δr = 6 cm more joins the same 14 cm steps"),
         Case((np.array([1.0, 2.0]), DA, DA / 2, SIGMA), "bad input: λ < Δα must raise ValueError"),
+        Case((np.array([1.0, 2.0]), DA, np.pi, SIGMA), "bad input: λ = π must raise ValueError"),
+        Case((np.array([1.0, 2.0]), 0.0, LAM, SIGMA), "bad input: Δα = 0 must raise ValueError"),
+        Case((np.array([1.0, 2.0]), DA, LAM, -0.01), "bad input: negative δr must raise ValueError"),
         Case((np.array([1.0, -2.0]), DA, LAM, SIGMA), "bad input: a negative range must raise ValueError"),
     ]
     for _ in range(4):
@@ -170,14 +166,123 @@ def _particle_weight_cases(rng):
                           "random lines and particles"))
     return cases
 
+# The chapter's robot (models/localization_robot.json): wheel angles β_i, base radius L, wheel radius
+# r, encoder pulses per motor revolution n, gear ratio ι, control period ΔT.
+BETA = np.radians([90.0, 210.0, 330.0])
+ROBOT = (0.2, 0.05, 500, 19.0, 0.05)
+
+
+def _pulses_for(twists, beta=BETA, robot=ROBOT):
+    """Whole encoder counts per cycle for body twists (T, 3) [v_x, v_y, ω] (m/s, m/s, rad/s)."""
+    L, r, n, g, dt = robot
+    J = np.column_stack([-np.sin(beta), np.cos(beta), np.full(3, L)])
+    return np.round(np.atleast_2d(twists) @ J.T * dt * n * g / (2 * np.pi * r))
+
+
+def _odometry_cases(rng):
+    def case(pose, twists, label, beta=BETA, robot=ROBOT, pulses=None):
+        p = _pulses_for(twists, beta, robot) if pulses is None else pulses
+        return Case((np.array(pose, dtype=float), p, np.array(beta, dtype=float), *robot), label)
+
+    arc = np.tile([0.4, 0.0, 0.8], (6, 1))
+    cases = [
+        case([1.0, 2.0, 0.3], np.zeros((0, 3)), "edge: no cycle (T = 0): an empty (0, 3) array"),
+        case([1.0, 2.0, 0.3], np.zeros((1, 3)), "edge: no pulse: the pose stays"),
+        case([0.0, 0.0, 0.0], np.tile([0.0, 0.0, 1.0], (3, 1)), "edge: equal pulses on the three wheels: turning in place"),
+        case([2.0, 1.0, np.pi / 2], np.tile([0.5, 0.0, 0.0], (4, 1)), "straight ahead (body x) at heading 90°: up the y axis"),
+        case([2.0, 1.0, 0.0], np.tile([0.0, 0.3, 0.0], (4, 1)), "sideways (body y): the omni robot's lateral motion"),
+        case([0.0, 0.0, 0.0], arc, "an arc: driving while turning, at the mid-cycle heading"),
+        case([5.0, 5.0, 3.1], np.tile([0.3, 0.1, 1.0], (5, 1)), "heading wraps past π to −π"),
+        case([0.0, 0.0, 0.0], np.zeros((2, 2)), "bad input: pulses of shape (T, 2) must raise ValueError", pulses=np.zeros((2, 2))),
+        case([0.0, 0.0, 0.0], arc[:1], "bad input: dt = 0 must raise ValueError", robot=ROBOT[:4] + (0.0,)),
+        case([0.0, 0.0, 0.0], arc[:1], "bad input: a negative wheel radius must raise ValueError",
+             robot=(0.2, -0.05, 500, 19.0, 0.05), pulses=_pulses_for(arc[:1])),
+        case([0.0, 0.0, 0.0], arc[:1], "bad input: two parallel wheels (singular J) must raise ValueError",
+             beta=np.array([0.0, np.pi, 0.0]), pulses=_pulses_for(arc[:1])),
+    ]
+    for _ in range(3):
+        T = int(rng.integers(5, 40))
+        tw = np.column_stack([rng.uniform(-0.5, 0.5, T), rng.uniform(-0.5, 0.5, T), rng.uniform(-1, 1, T)])
+        pose = [rng.uniform(0, 20), rng.uniform(0, 12), rng.uniform(-np.pi, np.pi)]
+        cases.append(case(pose, np.cumsum(tw, axis=0) / np.arange(1, T + 1)[:, None],
+                          "random drive of the chapter's robot"))
+    for _ in range(2):
+        beta = np.radians([90.0, 210.0, 330.0]) + rng.uniform(-0.3, 0.3, 3)
+        robot = (float(rng.uniform(0.1, 0.4)), float(rng.uniform(0.02, 0.1)), int(rng.integers(100, 2000)),
+                 float(rng.uniform(5, 50)), float(rng.uniform(0.01, 0.1)))
+        pulses = rng.integers(-800, 800, size=(int(rng.integers(3, 15)), 3)).astype(float)
+        cases.append(case([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi)], None,
+                          "random wheel geometry and pulse counts", beta=beta, robot=robot, pulses=pulses))
+    return cases
+
+
+def _pf_step_cases(rng):
+    """(particles, delta, noise, lines_obs, map_lines, range_var, angle_var, u)."""
+    wall_x2 = np.array([[2.0, 0.0]])                       # the wall x = 2 (ρ = 2, α = 0)
+    three = np.array([[1.0, 0.0, 0.0], [1.1, 0.0, 0.0], [0.8, 0.0, 0.0]])
+    z3 = np.zeros((3, 3))
+    room = np.array([[0.0, -np.pi / 2], [4.0, 0.0], [3.0, np.pi / 2], [0.0, np.pi]])  # y=0, x=4, y=3, x=0
+    m5 = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.1], [1.0, 1.0, -0.1], [1.0, 1.0, 0.2], [1.0, 1.0, 0.05]])
+    seen5 = np.array([[1.0, -np.pi / 2], [3.0, 0.0]])      # walls y = 0 and x = 4 from (1, 1, 0)
+    cases = [
+        Case((three, np.zeros(3), z3, np.zeros((0, 2)), np.zeros((0, 2)), 0.01, 0.01, 0.5),
+             "edge: no line (K = 0): equal weights, one copy of each"),
+        Case((three[:1], np.array([0.1, 0.0, 0.0]), np.zeros((1, 3)), np.array([[0.9, 0.0]]), wall_x2, 0.01, 0.01, 0.3),
+             "edge: one particle: it is moved and kept"),
+        Case((three, np.zeros(3), z3, np.array([[1.0, 0.0]]), wall_x2, 0.01, 0.01, 0.5),
+             "three particles, one wall: weights 1, e^-0.5, e^-2"),
+        Case((m5, np.zeros(3), np.zeros((5, 3)), seen5, room[:2], 0.01, 0.01, 0.4),
+             "same position, headings differ: only α tells them apart"),
+        Case((three, np.array([0.2, 0.0, 0.0]), np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [-0.2, 0.1, 0.0]]),
+              np.array([[0.8, 0.0]]), wall_x2, 0.01, 0.01, 0.5),
+             "prediction first: particles moved by δ + noise, then weighed"),
+        Case((np.array([[1.8, 0.0, 0.0], [2.1, 0.0, 0.0], [2.05, 0.0, 0.3]]), np.zeros(3), z3,
+              np.array([[0.1, np.pi]]), wall_x2, 0.01, 0.01, 0.2),
+             "a particle on the far side of the wall: ρ_p < 0 flips the line (α + π)"),
+        Case((np.array([[1.0, 1.0, 3.1], [1.0, 1.0, -3.1], [1.0, 1.0, 2.9]]), np.zeros(3), z3,
+              np.array([[3.0, np.pi - 3.1]]), room[1:2], 0.01, 0.01, 0.5),
+             "headings near ±π: Δα must be wrapped"),
+        Case((three + np.array([5.0, 0.0, 0.0]), np.zeros(3), z3, np.array([[1.0, 0.0]]), wall_x2 + [[10.0, 0.0]],
+              0.0025, 0.0025, 0.5), "numerical care: every particle far from the measurement (weigh in logs)"),
+        Case((three, np.zeros(3), z3, np.array([[1.0, 0.0]]), wall_x2, 0.0, 0.01, 0.5),
+             "bad input: range_var = 0 must raise ValueError"),
+        Case((three, np.zeros(3), np.zeros((2, 3)), np.array([[1.0, 0.0]]), wall_x2, 0.01, 0.01, 0.5),
+             "bad input: noise of shape (2, 3) for 3 particles must raise ValueError"),
+        Case((three, np.zeros(3), z3, np.array([[1.0, 0.0]]), room[:2], 0.01, 0.01, 0.5),
+             "bad input: 1 observed line, 2 map lines must raise ValueError"),
+        Case((three, np.zeros(3), z3, np.array([[1.0, 0.0]]), wall_x2, 0.01, 0.01, 1.0),
+             "bad input: u = 1 must raise ValueError"),
+        Case((np.zeros((0, 3)), np.zeros(3), np.zeros((0, 3)), np.array([[1.0, 0.0]]), wall_x2, 0.01, 0.01, 0.5),
+             "bad input: no particle must raise ValueError"),
+    ]
+    for _ in range(5):
+        m = int(rng.integers(5, 40))
+        true = np.array([rng.uniform(0.8, 3.2), rng.uniform(0.8, 2.2), rng.uniform(-np.pi, np.pi)])
+        parts = true + rng.normal(0, [0.1, 0.1, 0.05], size=(m, 3))
+        parts[:, 2] = wrap_angle(parts[:, 2])
+        delta = np.array([rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05)])
+        noise = rng.normal(0, [0.01, 0.01, 0.005], size=(m, 3))
+        k = np.sort(rng.choice(4, size=int(rng.integers(1, 5)), replace=False))
+        moved = true.copy()
+        moved[:2] += delta[:2]
+        moved[2] += delta[2]
+        c, s_ = np.cos(room[k, 1]), np.sin(room[k, 1])
+        rho = room[k, 0] - (moved[0] * c + moved[1] * s_)
+        alpha = room[k, 1] - moved[2]
+        alpha = np.where(rho < 0, alpha + np.pi, alpha)
+        obs = np.column_stack([np.abs(rho) + rng.normal(0, 0.02, len(k)), wrap_angle(alpha + rng.normal(0, 0.02, len(k)))])
+        cases.append(Case((parts, delta, noise, obs, room[k], 0.004, 0.004, float(rng.uniform(0.01, 0.99))),
+                          "random cloud in a 4 m × 3 m room"))
+    return cases
+
 
 EXERCISES = [
-    Exercise(id="localization.abd_threshold", function="abd_threshold", reference=abd_threshold,
-             make_cases=_threshold_cases, points=1.0,
-             summary="eq. (4): the ABD distance threshold D_thd for a range r_n"),
+    Exercise(id="localization.odometry", function="odometry", reference=dead_reckoning,
+             make_cases=_odometry_cases, points=2.0,
+             summary="eq. (1), J⁻¹ and the motion model: encoder pulses → dead-reckoned poses"),
     Exercise(id="localization.abd_labels", function="abd_labels", reference=abd_labels,
              make_cases=_labels_cases, points=2.0,
-             summary="eqs. (3)-(4): label each beam of a scan with its ABD cluster"),
+             summary="eqs. (3)-(4): the ABD threshold, then the cluster label of each beam"),
     Exercise(id="localization.iepf_split", function="iepf_split", reference=iepf_split,
              make_cases=_iepf_cases, points=2.0,
              summary="Iterative End-Point Fit: split a cluster into line segments"),
@@ -195,6 +300,9 @@ EXERCISES = [
     Exercise(id="localization.particle_weights", function="particle_weights", reference=particle_weights_rho_alpha,
              make_cases=_particle_weight_cases, points=1.0,
              summary="eq. (9) corrected (ρ and α): normalised particle weights"),
+    Exercise(id="localization.pf_step", function="pf_step", reference=particle_filter_step,
+             make_cases=_pf_step_cases, points=3.0,
+             summary="Fig. 7: one filter cycle with given draws: predict, weigh, resample"),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -204,12 +312,19 @@ NOTEBOOKS = {"localization": [e.id for e in EXERCISES]}
 # Grading (issue 12): the package functions that do the same step (calling them is
 # ``used_reference``), the labels of the key-idea cases, and the printed erratum (at most 25 %).
 from course_pkg.checker import with_grading  # noqa: E402
+from course_pkg.localization import features as _features  # noqa: E402
+from course_pkg.localization import pf as _pf  # noqa: E402
 from course_pkg.localization import resampling as _resampling  # noqa: E402
+from course_pkg.localization import robot as _robot  # noqa: E402
 from course_pkg.localization.features import fit_line_as_printed  # noqa: E402
 
 _RESAMPLING_KEY = ("unnormalised", "heavy weights", "random weights")
 EXERCISES = with_grading(EXERCISES, {
-    "localization.abd_labels": dict(key_cases=("two clusters", "grazing", "jumps", "random")),
+    "localization.odometry": dict(
+        same_step=(_robot.Odometry, _robot.compose, _robot.wheel_speeds_to_twist, _robot.pulses_to_wheel_speed),
+        key_cases=("arc", "wraps", "sideways", "random")),
+    "localization.abd_labels": dict(key_cases=("two clusters", "grazing", "jumps", "threshold", "noise",
+                                               "random")),
     "localization.iepf_split": dict(key_cases=("an L", "zig-zag", "random polyline")),
     "localization.fit_line": dict(erratum=fit_line_as_printed, key_cases=("vertical", "45°", "random")),
     "localization.systematic_counts": dict(
@@ -221,21 +336,27 @@ EXERCISES = with_grading(EXERCISES, {
     "localization.rsr_counts": dict(
         same_step=(_resampling.rsr_counts_vectorised, _resampling.rsr_resample), key_cases=_RESAMPLING_KEY),
     "localization.particle_weights": dict(key_cases=("far", "two lines", "only α", "random")),
+    "localization.pf_step": dict(
+        same_step=(_robot.compose, _pf.sample_motion, _pf.ParticleFilter, _features.map_seen_from,
+                   _features.particle_weights_rho_alpha, _features.match_log_likelihood,
+                   _resampling.systematic_indices, _resampling.systematic_counts,
+                   _resampling.systematic_counts_fast, _resampling.systematic_resample),
+        key_cases=("weights 1", "only α", "prediction", "flips", "wrapped", "numerical", "random")),
 })
 
 # What hint() says, first hint first: the idea, never the code.
 HINTS = {
-    "localization.abd_threshold": (
-        "Eq. (4): the largest gap between neighbouring beams on a surface seen at the grazing angle "
-        "λ grows with the range, r_n sin Δα / sin(λ − Δα), plus three range standard deviations.",
-        "Δα is the beam spacing and λ the chapter's grazing angle (in radians); a negative range "
-        "or λ ≤ Δα is bad input (ValueError).",
+    "localization.odometry": (
+        "Each cycle: pulses → rim speeds by eq. (1), v_i = pulses_i · 2π r / (ΔT n ι); rim speeds → "
+        "body twist by solving J · twist = v (rows [−sin β_i, cos β_i, L]); twist · ΔT is the body-frame step.",
+        "Turn the body-frame step into the world frame at the mid-cycle heading θ + δθ/2 (the robot "
+        "turns while it drives), add it, wrap θ to (−π, π]; start each cycle from the pose the last one reached.",
     ),
     "localization.abd_labels": (
-        "Walk the scan once: a new cluster starts where the distance between consecutive points "
-        "reaches (≥) the threshold of eq. (4) computed at the earlier beam's range.",
-        "Labels count from 0 and only ever go up by one at a break. Compare the distance between "
-        "the two points (eq. 3), not the difference of ranges: a grazing wall changes both.",
+        "Eq. (4): neighbouring beams stay in one cluster while their distance (eq. 3) is below "
+        "D_thd = r_n sin Δα / sin(λ − Δα) + 3 δr, which grows with the earlier beam's range r_n.",
+        "A break is D ≥ D_thd; labels count from 0 and go up by one at each break. Compare the "
+        "distance between the points, not the difference of ranges; λ ∉ (Δα, π) or δr < 0 is bad input.",
     ),
     "localization.iepf_split": (
         "Iterative End-Point Fit: join the first and last points, find the point farthest from that "
@@ -272,6 +393,12 @@ HINTS = {
         "Gaussian in the range difference Δρ and one in the angle difference Δα, multiplied over lines.",
         "The printed eq. (9) drops the α factor, so heading errors go unseen: keep both. Wrap Δα "
         "into (−π, π], sum logs rather than multiplying small numbers, and normalise at the end.",
+    ),
+    "localization.pf_step": (
+        "Predict: move every particle by δ + its noise with the motion model of the odometry exercise. "
+        "Weigh: for each matched map line, the line as that particle sees it, then eq. (9) with ρ and α.",
+        "A map line [ρ_j, α_j] seen from (x, y, θ) is ρ_j − x cos α_j − y sin α_j at angle α_j − θ "
+        "(negative ρ: flip it and add π). Resample systematically with u and keep the parents' order.",
     ),
 }
 

@@ -18,9 +18,9 @@ import numpy as np
 
 from course_pkg.geometry import circular_mean_pose, normalise_log_weights
 from course_pkg.localization.features import (FeatureParams, LineFeatures, MatchParams, extract_lines,
-                                              match_log_likelihood)
+                                              map_seen_from, match_log_likelihood, particle_weights_rho_alpha)
 from course_pkg.localization.lidar import LaserScanner
-from course_pkg.localization.resampling import get_resampler
+from course_pkg.localization.resampling import get_resampler, systematic_indices
 from course_pkg.localization.robot import compose, wrap_angle
 from course_pkg.localization.world import World, load_params
 from course_pkg.validation import as_float_array, non_negative, positive_int
@@ -160,3 +160,31 @@ class ParticleFilter:
     def estimate(self) -> np.ndarray:
         """The pose estimate [x, y, θ]: the weighted mean of the particles."""
         return pose_mean(self.particles, self.weights)
+
+
+def particle_filter_step(particles, delta, noise, lines_obs, map_lines, range_var, angle_var, u) -> np.ndarray:
+    """One cycle of the filter with every random draw given: predict, weigh, resample (Fig. 7).
+
+    * predict (eq. 2): s_m ← s_m ⊕ (``delta`` + ``noise``[m]) (:func:`~course_pkg.localization.robot.compose`,
+      mid-cycle heading), ``particles`` (M, 3) [x, y, θ], ``delta`` (3,) the odometry increment
+      [δx, δy, δθ] in the body frame, ``noise`` (M, 3) the sampled motion noise, same frame;
+    * weigh (eq. 9 corrected): the observed line k, ``lines_obs`` (K, 2) [ρ, α] in the robot frame,
+      is matched to the map line k, ``map_lines`` (K, 2) [ρ, α] in the world frame; particle m sees
+      it at (ρ_p, α_p) (:func:`~course_pkg.localization.features.map_seen_from`) and weighs
+      Π_k N(Δρ; 0, ``range_var``) N(Δα; 0, ``angle_var``), Δα wrapped; K = 0: equal weights;
+    * resample: systematic, offset ``u`` in [0, 1), points (k + u)/M on the cumulative weights.
+
+    Returns the resampled particles (M, 3), each parent's copies in the order of the parents, θ
+    wrapped to (−π, π].
+    """
+    P = as_float_array("particles", particles, (None, 3))
+    if len(P) == 0:
+        raise ValueError("particles must hold at least one particle, shape (M, 3)")
+    d = as_float_array("delta", delta, (3,))
+    eps = as_float_array("noise", noise, (len(P), 3))
+    obs = as_float_array("lines_obs", lines_obs, (None, 2))
+    mp = as_float_array("map_lines", map_lines, (len(obs), 2))
+    pred = compose(P, d[None, :] + eps)
+    rp, ap = map_seen_from(pred, mp)                                    # (M, K)
+    w = particle_weights_rho_alpha(obs, np.stack([rp, ap], axis=-1), range_var, angle_var)
+    return pred[systematic_indices(w, u)]

@@ -202,3 +202,26 @@ class TriOmniRobot:
         self._turned_prev = turned
         self.space.step(p.control_period)
         return pulses.astype(int)
+
+
+def dead_reckoning(pose, pulses, wheel_angles, base_radius: float, wheel_radius: float, pulses_per_rev: int,
+                   gear_ratio: float, dt: float) -> np.ndarray:
+    """Dead reckoning over T control cycles: the poses (T, 3) after each cycle.
+
+    ``pose`` (3,) the start [x, y, θ] (m, m, rad); ``pulses`` (T, 3) the encoder counts of the three
+    wheels in each cycle of ``dt`` seconds. Each cycle: eq. (1) rim speeds v_i, the body twist
+    J⁻¹ v (``wheel_angles`` β_i, ``base_radius`` L: :func:`wheel_matrix`), the body-frame
+    displacement twist · ΔT, composed onto the pose at the mid-cycle heading (:func:`compose`);
+    θ wrapped to (−π, π]. T = 0 gives an empty (0, 3) array.
+    """
+    p = as_float_array("pose", pose, (3,))
+    n = as_float_array("pulses", pulses, (None, 3))
+    J = wheel_matrix(wheel_angles, base_radius)
+    T = positive("dt", dt)
+    v = pulses_to_wheel_speed(n, wheel_radius, pulses_per_rev, gear_ratio, T)        # (T, 3)
+    deltas = np.linalg.solve(J, v.T).T * T                                          # (T, 3) body frame
+    out = np.empty((len(n), 3))
+    for k, d in enumerate(deltas):
+        p = compose(p, d)
+        out[k] = p
+    return out

@@ -10,6 +10,7 @@ pose; the error of the *true* pose against the start is what the paper measured 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,20 +58,24 @@ class RouteResult:
         return e
 
 
-def run_route(method: str = "rsr", seed: int = 0, n_particles: int | None = None, world: World | None = None,
+def run_route(method="rsr", seed: int = 0, n_particles: int | None = None, world: World | None = None,
               max_time: float = 400.0, cloud_every: float = 0.0, use_alpha: bool = True,
-              init_std=None, progress: bool = False) -> RouteResult:
+              init_std=None, progress: bool = False, init_offset=None) -> RouteResult:
     """Drive the route of ``world`` once.
 
-    ``method``: a resampling scheme (the filter is in the loop), or ``"odometry"`` (dead reckoning
-    alone steers the robot). ``seed`` fixes everything random (wheel radius errors, slip, scanner
+    ``method``: a resampling scheme (the filter is in the loop): a name of
+    :data:`~course_pkg.localization.resampling.METHODS` or a function ``f(weights, rng) -> indices``;
+    or ``"odometry"`` (dead reckoning alone steers the robot). ``seed`` fixes everything random (wheel radius errors, slip, scanner
     noise, the filter's draws): the robot's own randomness comes from a stream that does not depend
     on ``method``. ``cloud_every`` (s) > 0 stores particle snapshots for an animation.
     ``max_time`` (s) bounds the run; a run that times out reports ``finished=False``.
     ``init_std`` (m, m, rad) overrides the spread of the initial cloud around the start pose.
-    ``use_alpha=False`` weighs with eq. (9) as printed (ρ only).
+    ``use_alpha=False`` weighs with eq. (9) as printed (ρ only). ``init_offset`` [x, y, θ] (m, m, rad)
+    puts the centre of the initial cloud (and the first estimate) that far from the true start: the
+    filter must find the robot.
     """
     positive("max_time", max_time)
+    name = method if isinstance(method, str) else getattr(method, "__name__", "resampler")
     world = world or load_world()
     params = TriOmniParams.from_model()
     scanner = LaserScanner.from_model()
@@ -80,11 +85,15 @@ def run_route(method: str = "rsr", seed: int = 0, n_particles: int | None = None
     rng_pf = np.random.default_rng([seed, 2])
     space = world.build_space()
     start = world.start.copy()
+    believed = start.copy()
+    if init_offset is not None:
+        believed = start + np.asarray(init_offset, dtype=float).reshape(3)
+        believed[2] = wrap_angle(believed[2])
     robot = TriOmniRobot(space, params, start, rng_world)
-    odo = Odometry(params, start)
+    odo = Odometry(params, believed)
     pf = None
-    if method != "odometry":
-        pf = ParticleFilter.from_model(world, scanner, method, rng_pf, start, n_particles=n_particles,
+    if not (isinstance(method, str) and method == "odometry"):
+        pf = ParticleFilter.from_model(world, scanner, method, rng_pf, believed, n_particles=n_particles,
                                        use_alpha=use_alpha, init_std=init_std)
     follower = WaypointFollower(world.waypoints, gains)
     dt = params.control_period
@@ -92,13 +101,13 @@ def run_route(method: str = "rsr", seed: int = 0, n_particles: int | None = None
     cloud_steps = int(round(cloud_every / dt)) if cloud_every > 0 else 0
     n_steps = int(max_time / dt)
     T, X, E, O, clouds, ctimes = [], [], [], [], [], []
-    estimate = start.copy()
+    estimate = believed.copy()
     corrections = fallbacks = 0
     last_scan = None
     bar = None
     if progress:
         from course_pkg.progress import progress
-        bar = progress(total=n_steps, desc=f"route, {method}", leave=False)
+        bar = progress(total=n_steps, desc=f"route, {name}", leave=False)
     distance = 0.0
     prev = start[:2].copy()
     for step in range(n_steps):
@@ -135,8 +144,61 @@ def run_route(method: str = "rsr", seed: int = 0, n_particles: int | None = None
     final = robot.pose
     err = final - start
     err[2] = wrap_angle(err[2])
-    return RouteResult(method=method, seed=seed, time=np.array(T), true=np.array(X), estimate=np.array(E),
+    return RouteResult(method=name, seed=seed, time=np.array(T), true=np.array(X), estimate=np.array(E),
                        odometry=np.array(O), return_error=err, finished=follower.done, distance=distance,
                        corrections=corrections, fallbacks=fallbacks,
                        clouds=np.array(clouds) if clouds else np.zeros((0, 0, 3)), cloud_times=np.array(ctimes),
                        last_scan=last_scan)
+
+
+def _checked_indices(value, n: int) -> np.ndarray:
+    """The parent indices a student's resampler returned, as an int array (N,), or ValueError."""
+    try:
+        idx = np.asarray(value)
+    except Exception as exc:                      # e.g. a ragged list
+        raise ValueError(f"step returned {type(value).__name__}: expected {n} parent indices") from exc
+    if idx.shape != (n,):
+        raise ValueError(f"step returned an array of shape {idx.shape}: expected {n} parent indices, shape ({n},)")
+    if idx.dtype.kind not in "iuf":
+        raise ValueError(f"step returned an array of {idx.dtype}: expected integer parent indices")
+    if idx.dtype.kind == "f" and not np.all(np.isfinite(idx) & (idx == np.round(idx))):
+        raise ValueError("step returned non-integer values: expected integer parent indices in 0..N-1")
+    if np.any((idx < 0) | (idx >= n)):
+        raise ValueError(f"step returned indices outside 0..{n - 1}: expected parent indices in 0..N-1")
+    return idx.astype(np.intp)
+
+
+def run_resampler_route(resample_indices, seed: int, start, waypoints, init_offset, init_std,
+                        n_particles: int = 100, max_time: float = 45.0) -> dict:
+    """The chapter's filter on a leg of the route with ``resample_indices(weights, u) -> indices`` as
+    its resampler: the closed-loop localisation error.
+
+    ``start`` (3,) the true start pose; ``waypoints`` (K, 3) the leg; the filter's cloud starts
+    ``init_offset`` (3,) away from the truth with spread ``init_std`` (3,) (m, m, rad). Each scan
+    (5 Hz) the filter weighs its ``n_particles`` particles and calls ``resample_indices`` with the
+    normalised weights (N,) and N uniforms ``u`` in [0, 1) drawn from the filter's generator; the
+    N parent indices it returns (integers in 0..N−1, any order) are the resampled cloud. The
+    controller steers with the filter's estimate, so a bad resampler steers the robot wrong.
+
+    Returns ``rms_error_m`` (RMS over the leg of |estimated − true position|), ``final_error_m``
+    (the same at the end), ``final_heading_error_rad``, ``finished`` (1.0 if the leg was driven to
+    its end within ``max_time`` s) and ``trace`` (``time``, ``true``, ``estimate``, ``odometry``).
+    """
+    if not callable(resample_indices):
+        raise ValueError("resample_indices must be a function (weights, u) -> parent indices")
+    world = dataclasses.replace(load_world(), start=np.asarray(start, dtype=float).reshape(3),
+                                waypoints=np.asarray(waypoints, dtype=float).reshape(-1, 3))
+
+    def resampler(weights, rng):
+        w = np.asarray(weights, dtype=float)
+        u = rng.random(len(w))
+        return _checked_indices(resample_indices(w.copy(), u), len(w))
+
+    resampler.__name__ = getattr(resample_indices, "__name__", "resample_indices")
+    r = run_route(resampler, seed=int(seed), n_particles=n_particles, world=world, max_time=max_time,
+                  init_std=tuple(float(s) for s in init_std), init_offset=init_offset)
+    err = r.estimate_error
+    dist = np.hypot(err[:, 0], err[:, 1])
+    return {"rms_error_m": float(np.sqrt(np.mean(dist ** 2))), "final_error_m": float(dist[-1]),
+            "final_heading_error_rad": float(abs(err[-1, 2])), "finished": float(r.finished),
+            "trace": {"time": r.time, "true": r.true, "estimate": r.estimate, "odometry": r.odometry}}
