@@ -338,3 +338,73 @@ def test_pf_step_wrong_variants_fail():
         res = run_checks(ex, variant(**kw))
         assert res.status == "failed" and any(label in f for f in res.failures), kw
         assert res.points < ex.points
+
+
+# ----------------------------------------------------------------------------- resample_indices (simulator)
+
+def _sim_metrics(func, seed=20261213):
+    ex = EX["localization.resample_indices"]
+    return [ex.simulation.run(func, *c.args) for c in ex.cases(seed)]
+
+
+def _systematic(weights, u):
+    w = np.asarray(weights, float)
+    c = np.cumsum(w / w.sum())
+    c[-1] = 1.0
+    return np.minimum(np.searchsorted(c, (np.arange(len(w)) + u[0]) / len(w), side="right"), len(w) - 1)
+
+
+def test_the_resampler_in_the_loop_meets_the_bounds_with_margin_and_fast():
+    import time
+
+    from course_pkg.localization.resampling import stratified_indices
+
+    ex = EX["localization.resample_indices"]
+    assert ex.simulation is not None and ex.reference is stratified_indices
+    bounds = {b.metric: b.limit for b in ex.simulation.bounds}
+    assert bounds == {"rms_error_m": 0.10, "final_error_m": 0.10}
+    for seed in (20261213, 123):
+        t = time.perf_counter()
+        runs = _sim_metrics(stratified_indices, seed)
+        assert time.perf_counter() - t < 8.0
+        for m in runs:
+            assert m["rms_error_m"] < 0.6 * bounds["rms_error_m"], m
+            assert m["final_error_m"] < 0.6 * bounds["final_error_m"], m
+            assert m["finished"] == 1.0
+            assert m["trace"]["true"].shape == m["trace"]["estimate"].shape
+    t = time.perf_counter()
+    res = run_checks(ex, _systematic, watch=True)                   # a student's own systematic resampler
+    assert res.status == "passed" and res.points == ex.points, res.message
+    assert time.perf_counter() - t < 12.0
+
+
+@pytest.mark.parametrize("broken", ["keeps particle 0", "ignores the weights", "draws uniformly", "inverted weights"])
+def test_a_broken_resampler_loses_the_robot(broken):
+    def resample_indices(weights, u):
+        n = len(weights)
+        if broken == "keeps particle 0":
+            return np.zeros(n, dtype=int)
+        if broken == "ignores the weights":
+            return np.arange(n)
+        if broken == "draws uniformly":
+            return np.minimum((np.asarray(u) * n).astype(int), n - 1)
+        return _systematic(np.max(weights) - np.asarray(weights) + 1e-12, u)
+
+    ex = EX["localization.resample_indices"]
+    res = run_checks(ex, resample_indices)
+    assert res.status == "failed" and res.points == 0.0, res.message
+    assert all("RMS position error" in f for f in res.failures)
+
+
+def test_the_loop_rejects_what_it_cannot_use():
+    ex = EX["localization.resample_indices"]
+    args = ex.cases(1)[1].args
+    for bad, why in [(lambda w, u: w, "non-integer"), (lambda w, u: np.zeros(3, int), "shape"),
+                     (lambda w, u: np.full(len(w), len(w)), "outside"), (lambda w, u: None, "shape")]:
+        with pytest.raises(ValueError, match=why):
+            ex.simulation.run(bad, *args)
+
+    def raises(w, u):
+        raise ZeroDivisionError("the student's bug")
+    with pytest.raises(ZeroDivisionError):                            # not caught by the loop
+        ex.simulation.run(raises, *args)

@@ -11,10 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.checker.simulation import Bound, Simulation
 from course_pkg.localization.features import abd_labels, fit_line, iepf_split, particle_weights_rho_alpha
 from course_pkg.localization.pf import particle_filter_step
-from course_pkg.localization.resampling import residual_counts, rsr_counts, systematic_counts
+from course_pkg.localization.resampling import residual_counts, rsr_counts, stratified_indices, systematic_counts
 from course_pkg.localization.robot import dead_reckoning, wrap_angle
+from course_pkg.localization.simulate import run_resampler_route
 
 DA = np.radians(1.0)      # the chapter scanner's beam spacing
 LAM = np.radians(10.0)
@@ -276,6 +278,27 @@ def _pf_step_cases(rng):
     return cases
 
 
+#: The simulator exercise's bounds: the closed-loop localisation error on a leg of the route.
+RESAMPLER_BOUNDS = (Bound("rms_error_m", "<=", 0.10, "m", "RMS position error"),
+                    Bound("final_error_m", "<=", 0.10, "m", "final position error"))
+
+
+def _route_scenarios(rng):
+    """(seed, start, waypoints, init_offset, init_std): legs of the chapter's route, 100 particles;
+    the filter's initial cloud starts off the true pose, so only weighing + resampling can find it."""
+    half = np.pi / 2
+    legs = [
+        ((2.0, 1.2, 0.0), [[11.0, 1.2, 0.0], [11.0, 5.0, half], [11.0, 1.2, -half]],
+         (0.15, -0.1, 0.04), (0.15, 0.15, 0.05), "the route's first leg, into room A and back: start 0.18 m off"),
+        ((2.0, 1.2, 0.0), [[11.0, 1.2, 0.0], [11.0, 1.2, half]],
+         (0.3, -0.2, 0.08), (0.3, 0.3, 0.1), "the south corridor: start 0.36 m and 0.08 rad off"),
+        ((22.8, 1.2, half), [[22.8, 12.8, half], [18.0, 12.8, np.pi]],
+         (-0.2, 0.25, -0.06), (0.25, 0.25, 0.08), "the east corridor and a turn: start 0.32 m off"),
+    ]
+    return [Case((int(rng.integers(0, 2 ** 31)), np.array(start), np.array(wps), np.array(off), np.array(std)), label)
+            for start, wps, off, std, label in legs]
+
+
 EXERCISES = [
     Exercise(id="localization.odometry", function="odometry", reference=dead_reckoning,
              make_cases=_odometry_cases, points=2.0,
@@ -303,6 +326,10 @@ EXERCISES = [
     Exercise(id="localization.pf_step", function="pf_step", reference=particle_filter_step,
              make_cases=_pf_step_cases, points=3.0,
              summary="Fig. 7: one filter cycle with given draws: predict, weigh, resample"),
+    Exercise(id="localization.resample_indices", function="resample_indices", reference=stratified_indices,
+             make_cases=_route_scenarios, points=3.0,
+             summary="simulator: your resampler inside the filter on the route, scored on the localisation error",
+             simulation=Simulation(run=run_resampler_route, bounds=RESAMPLER_BOUNDS)),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -342,6 +369,12 @@ EXERCISES = with_grading(EXERCISES, {
                    _resampling.systematic_indices, _resampling.systematic_counts,
                    _resampling.systematic_counts_fast, _resampling.systematic_resample),
         key_cases=("weights 1", "only α", "prediction", "flips", "wrapped", "numerical", "random")),
+    "localization.resample_indices": dict(same_step=(
+        _resampling.stratified_counts_fast, _resampling.systematic_indices, _resampling.systematic_counts,
+        _resampling.systematic_counts_fast, _resampling.residual_counts, _resampling.rsr_counts,
+        _resampling.rsr_counts_vectorised, _resampling.multinomial_resample, _resampling.stratified_resample,
+        _resampling.systematic_resample, _resampling.residual_resample, _resampling.rsr_resample,
+        _resampling.guide_table_inversion)),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -399,6 +432,12 @@ HINTS = {
         "Weigh: for each matched map line, the line as that particle sees it, then eq. (9) with ρ and α.",
         "A map line [ρ_j, α_j] seen from (x, y, θ) is ρ_j − x cos α_j − y sin α_j at angle α_j − θ "
         "(negative ρ: flip it and add π). Resample systematically with u and keep the parents' order.",
+    ),
+    "localization.resample_indices": (
+        "Any unbiased scheme will do: N points on the cumulative sum of the weights (systematic: (k + u_0)/N; "
+        "stratified: (k + u_k)/N); each point picks the particle whose slice of [0, 1) it falls in.",
+        "Return N integer parent indices in 0..N−1 (not counts, not weights). Copying the best particle N "
+        "times, or keeping the cloud as it is, loses the robot: the check shows it on the route.",
     ),
 }
 
