@@ -15,7 +15,7 @@ from course_pkg.localization.robot import dead_reckoning
 EX = {e.id: e for e in exercises.EXERCISES}
 BETA = np.radians([90.0, 210.0, 330.0])
 L, R_WHEEL, N_PULSES, GEAR, DT = 0.2, 0.05, 500, 19.0, 0.05
-ROBOT = (L, R_WHEEL, N_PULSES, GEAR, DT)
+ROBOT = (L, R_WHEEL, N_PULSES * GEAR, DT)                             # pulses per wheel turn: n · ι
 
 
 # ----------------------------------------------------------------------------- the exercise set
@@ -166,21 +166,21 @@ def test_dead_reckoning_matches_an_ode_solution_for_a_varying_twist():
     assert np.max(err) < 2e-3 and abs(np.angle(np.exp(1j * (poses[-1, 2] - sol.y[2, -1])))) < 1e-4
 
 
-def _euler_odometry(pose, pulses, wheel_angles, base_radius, wheel_radius, pulses_per_rev, gear_ratio, dt):
+def _euler_odometry(pose, pulses, beta, base_radius, wheel_radius, pulses_per_rev, dt):
     """The common slip: the step turned into the world frame at the heading of the cycle's start."""
-    if not (dt > 0 and wheel_radius > 0 and base_radius > 0 and pulses_per_rev > 0 and gear_ratio > 0):
+    if not (dt > 0 and wheel_radius > 0 and base_radius > 0 and pulses_per_rev > 0):
         raise ValueError("bad parameter")
     n = np.asarray(pulses, float)
     if n.ndim != 2 or n.shape[1] != 3:
         raise ValueError("pulses must be (T, 3)")
-    b = np.asarray(wheel_angles, float)
+    b = np.asarray(beta, float)
     J = np.column_stack([-np.sin(b), np.cos(b), np.full(3, base_radius)])
     if abs(np.linalg.det(J)) < 1e-9:
         raise ValueError("singular")
     p = np.array(pose, float)
     out = []
     for row in n:
-        d = np.linalg.solve(J, row * 2 * np.pi * wheel_radius / (pulses_per_rev * gear_ratio))
+        d = np.linalg.solve(J, row * 2 * np.pi * wheel_radius / pulses_per_rev)
         c, s = np.cos(p[2]), np.sin(p[2])
         p = p + [c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]]
         p[2] = np.angle(np.exp(1j * p[2]))
@@ -200,7 +200,8 @@ def test_odometry_at_the_start_heading_is_worse_and_fails_the_check():
 def test_odometry_bad_inputs_raise():
     p = np.zeros((2, 3))
     for args in [(np.zeros(3), np.zeros((2, 2)), BETA, *ROBOT),
-                 (np.zeros(3), p, BETA, L, R_WHEEL, N_PULSES, GEAR, 0.0),
+                 (np.zeros(3), p, BETA, L, R_WHEEL, N_PULSES * GEAR, 0.0),
+                 (np.zeros(3), p, BETA, L, R_WHEEL, 0.0, DT),
                  (np.zeros(3), p, np.array([0.0, np.pi, 0.0]), *ROBOT),
                  (np.zeros(2), p, BETA, *ROBOT)]:
         with pytest.raises(ValueError):

@@ -169,16 +169,16 @@ def _particle_weight_cases(rng):
     return cases
 
 # The chapter's robot (models/localization_robot.json): wheel angles β_i, base radius L, wheel radius
-# r, encoder pulses per motor revolution n, gear ratio ι, control period ΔT.
+# r, encoder pulses per wheel revolution n · ι (500 per motor revolution, gear ratio 19), period ΔT.
 BETA = np.radians([90.0, 210.0, 330.0])
-ROBOT = (0.2, 0.05, 500, 19.0, 0.05)
+ROBOT = (0.2, 0.05, 9500.0, 0.05)
 
 
 def _pulses_for(twists, beta=BETA, robot=ROBOT):
     """Whole encoder counts per cycle for body twists (T, 3) [v_x, v_y, ω] (m/s, m/s, rad/s)."""
-    L, r, n, g, dt = robot
+    L, r, per_rev, dt = robot
     J = np.column_stack([-np.sin(beta), np.cos(beta), np.full(3, L)])
-    return np.round(np.atleast_2d(twists) @ J.T * dt * n * g / (2 * np.pi * r))
+    return np.round(np.atleast_2d(twists) @ J.T * dt * per_rev / (2 * np.pi * r))
 
 
 def _odometry_cases(rng):
@@ -196,9 +196,11 @@ def _odometry_cases(rng):
         case([0.0, 0.0, 0.0], arc, "an arc: driving while turning, at the mid-cycle heading"),
         case([5.0, 5.0, 3.1], np.tile([0.3, 0.1, 1.0], (5, 1)), "heading wraps past π to −π"),
         case([0.0, 0.0, 0.0], np.zeros((2, 2)), "bad input: pulses of shape (T, 2) must raise ValueError", pulses=np.zeros((2, 2))),
-        case([0.0, 0.0, 0.0], arc[:1], "bad input: dt = 0 must raise ValueError", robot=ROBOT[:4] + (0.0,)),
+        case([0.0, 0.0, 0.0], arc[:1], "bad input: dt = 0 must raise ValueError", robot=ROBOT[:3] + (0.0,)),
         case([0.0, 0.0, 0.0], arc[:1], "bad input: a negative wheel radius must raise ValueError",
-             robot=(0.2, -0.05, 500, 19.0, 0.05), pulses=_pulses_for(arc[:1])),
+             robot=(0.2, -0.05, 9500.0, 0.05), pulses=_pulses_for(arc[:1])),
+        case([0.0, 0.0, 0.0], arc[:1], "bad input: pulses_per_rev = 0 must raise ValueError",
+             robot=(0.2, 0.05, 0.0, 0.05), pulses=_pulses_for(arc[:1])),
         case([0.0, 0.0, 0.0], arc[:1], "bad input: two parallel wheels (singular J) must raise ValueError",
              beta=np.array([0.0, np.pi, 0.0]), pulses=_pulses_for(arc[:1])),
     ]
@@ -210,8 +212,8 @@ def _odometry_cases(rng):
                           "random drive of the chapter's robot"))
     for _ in range(2):
         beta = np.radians([90.0, 210.0, 330.0]) + rng.uniform(-0.3, 0.3, 3)
-        robot = (float(rng.uniform(0.1, 0.4)), float(rng.uniform(0.02, 0.1)), int(rng.integers(100, 2000)),
-                 float(rng.uniform(5, 50)), float(rng.uniform(0.01, 0.1)))
+        robot = (float(rng.uniform(0.1, 0.4)), float(rng.uniform(0.02, 0.1)),
+                 float(rng.integers(100, 2000) * rng.uniform(5, 50)), float(rng.uniform(0.01, 0.1)))
         pulses = rng.integers(-800, 800, size=(int(rng.integers(3, 15)), 3)).astype(float)
         cases.append(case([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi)], None,
                           "random wheel geometry and pulse counts", beta=beta, robot=robot, pulses=pulses))
@@ -219,7 +221,7 @@ def _odometry_cases(rng):
 
 
 def _pf_step_cases(rng):
-    """(particles, delta, noise, lines_obs, map_lines, range_var, angle_var, u)."""
+    """(particles, delta, noise, lines, map_lines, range_var, angle_var, u)."""
     wall_x2 = np.array([[2.0, 0.0]])                       # the wall x = 2 (ρ = 2, α = 0)
     three = np.array([[1.0, 0.0, 0.0], [1.1, 0.0, 0.0], [0.8, 0.0, 0.0]])
     z3 = np.zeros((3, 3))
@@ -380,9 +382,9 @@ EXERCISES = with_grading(EXERCISES, {
 # What hint() says, first hint first: the idea, never the code.
 HINTS = {
     "localization.odometry": (
-        "Each cycle: pulses → rim speeds by eq. (1), v_i = pulses_i · 2π r / (ΔT n ι); rim speeds → "
-        "body twist by solving J · twist = v (rows [−sin β_i, cos β_i, L]); twist · ΔT is the body-frame step.",
-        "Turn the body-frame step into the world frame at the mid-cycle heading θ + δθ/2 (the robot "
+        "Each cycle: eq. (1) turns pulses into rim speeds, v_i = pulses_i · 2π r / (ΔT n ι) (n ι pulses per "
+        "wheel turn); solving J · twist = v (rows [−sin β_i, cos β_i, L]) gives the body twist, × ΔT the step.",
+        "Turn that step into the world frame at the mid-cycle heading θ + δθ/2 (the robot "
         "turns while it drives), add it, wrap θ to (−π, π]; start each cycle from the pose the last one reached.",
     ),
     "localization.abd_labels": (

@@ -162,13 +162,13 @@ class ParticleFilter:
         return pose_mean(self.particles, self.weights)
 
 
-def particle_filter_step(particles, delta, noise, lines_obs, map_lines, range_var, angle_var, u) -> np.ndarray:
+def particle_filter_step(particles, delta, noise, lines, map_lines, range_var, angle_var, u) -> np.ndarray:
     """One cycle of the filter with every random draw given: predict, weigh, resample (Fig. 7).
 
     * predict (eq. 2): s_m ← s_m ⊕ (``delta`` + ``noise``[m]) (:func:`~course_pkg.localization.robot.compose`,
       mid-cycle heading), ``particles`` (M, 3) [x, y, θ], ``delta`` (3,) the odometry increment
       [δx, δy, δθ] in the body frame, ``noise`` (M, 3) the sampled motion noise, same frame;
-    * weigh (eq. 9 corrected): the observed line k, ``lines_obs`` (K, 2) [ρ, α] in the robot frame,
+    * weigh (eq. 9 corrected): the observed line k, ``lines`` (K, 2) [ρ, α] in the robot frame,
       is matched to the map line k, ``map_lines`` (K, 2) [ρ, α] in the world frame; particle m sees
       it at (ρ_p, α_p) (:func:`~course_pkg.localization.features.map_seen_from`) and weighs
       Π_k N(Δρ; 0, ``range_var``) N(Δα; 0, ``angle_var``), Δα wrapped; K = 0: equal weights;
@@ -182,7 +182,7 @@ def particle_filter_step(particles, delta, noise, lines_obs, map_lines, range_va
         raise ValueError("particles must hold at least one particle, shape (M, 3)")
     d = as_float_array("delta", delta, (3,))
     eps = as_float_array("noise", noise, (len(P), 3))
-    obs = as_float_array("lines_obs", lines_obs, (None, 2))
+    obs = as_float_array("lines", lines, (None, 2))
     mp = as_float_array("map_lines", map_lines, (len(obs), 2))
     pred = compose(P, d[None, :] + eps)
     rp, ap = map_seen_from(pred, mp)                                    # (M, K)

@@ -204,21 +204,25 @@ class TriOmniRobot:
         return pulses.astype(int)
 
 
-def dead_reckoning(pose, pulses, wheel_angles, base_radius: float, wheel_radius: float, pulses_per_rev: int,
-                   gear_ratio: float, dt: float) -> np.ndarray:
+def dead_reckoning(pose, pulses, beta, base_radius: float, wheel_radius: float, pulses_per_rev: float,
+                   dt: float) -> np.ndarray:
     """Dead reckoning over T control cycles: the poses (T, 3) after each cycle.
 
     ``pose`` (3,) the start [x, y, θ] (m, m, rad); ``pulses`` (T, 3) the encoder counts of the three
-    wheels in each cycle of ``dt`` seconds. Each cycle: eq. (1) rim speeds v_i, the body twist
-    J⁻¹ v (``wheel_angles`` β_i, ``base_radius`` L: :func:`wheel_matrix`), the body-frame
+    wheels in each cycle of ``dt`` seconds; ``beta`` (3,) the wheel angles β_i (rad), ``base_radius``
+    L (m), ``wheel_radius`` r (m), ``pulses_per_rev`` the pulses per *wheel* revolution (n · ι of
+    eq. 1: motor pulses times gear ratio). Each cycle: eq. (1) rim speeds
+    v_i = pulses_i · 2π r / (ΔT n ι), the body twist J⁻¹ v (:func:`wheel_matrix`), the body-frame
     displacement twist · ΔT, composed onto the pose at the mid-cycle heading (:func:`compose`);
     θ wrapped to (−π, π]. T = 0 gives an empty (0, 3) array.
     """
     p = as_float_array("pose", pose, (3,))
     n = as_float_array("pulses", pulses, (None, 3))
-    J = wheel_matrix(wheel_angles, base_radius)
+    J = wheel_matrix(beta, base_radius)
     T = positive("dt", dt)
-    v = pulses_to_wheel_speed(n, wheel_radius, pulses_per_rev, gear_ratio, T)        # (T, 3)
+    r = positive("wheel_radius", wheel_radius)
+    per_rev = positive("pulses_per_rev", pulses_per_rev)
+    v = n * (2 * np.pi * r / (T * per_rev))                                         # eq. (1), (T, 3)
     deltas = np.linalg.solve(J, v.T).T * T                                          # (T, 3) body frame
     out = np.empty((len(n), 3))
     for k, d in enumerate(deltas):
