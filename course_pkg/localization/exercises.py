@@ -291,11 +291,11 @@ def _route_scenarios(rng):
     half = np.pi / 2
     legs = [
         ((2.0, 1.2, 0.0), [[11.0, 1.2, 0.0], [11.0, 5.0, half], [11.0, 1.2, -half]],
-         (0.15, -0.1, 0.04), (0.15, 0.15, 0.05), "the route's first leg, into room A and back: start 0.18 m off"),
+         (0.15, -0.1, 0.04), (0.15, 0.15, 0.05), "first leg, into room A and back, cloud 0.18 m off"),
         ((2.0, 1.2, 0.0), [[11.0, 1.2, 0.0], [11.0, 1.2, half]],
-         (0.3, -0.2, 0.08), (0.3, 0.3, 0.1), "the south corridor: start 0.36 m and 0.08 rad off"),
+         (0.3, -0.2, 0.08), (0.3, 0.3, 0.1), "south corridor, cloud 0.36 m and 0.08 rad off"),
         ((22.8, 1.2, half), [[22.8, 12.8, half], [18.0, 12.8, np.pi]],
-         (-0.2, 0.25, -0.06), (0.25, 0.25, 0.08), "the east corridor and a turn: start 0.32 m off"),
+         (-0.2, 0.25, -0.06), (0.25, 0.25, 0.08), "east corridor and a turn, cloud 0.32 m off"),
     ]
     return [Case((int(rng.integers(0, 2 ** 31)), np.array(start), np.array(wps), np.array(off), np.array(std)), label)
             for start, wps, off, std, label in legs]
