@@ -350,7 +350,8 @@ from course_pkg.localization.features import fit_line_as_printed  # noqa: E402
 _RESAMPLING_KEY = ("unnormalised", "heavy weights", "random weights")
 EXERCISES = with_grading(EXERCISES, {
     "localization.odometry": dict(
-        same_step=(_robot.Odometry, _robot.compose, _robot.wheel_speeds_to_twist, _robot.pulses_to_wheel_speed),
+        same_step=(_robot.Odometry, _robot.compose, _robot.wheel_matrix, _robot.wheel_speeds_to_twist,
+                   _robot.pulses_to_wheel_speed),
         key_cases=("arc", "wraps", "sideways", "random")),
     "localization.abd_labels": dict(key_cases=("two clusters", "grazing", "jumps", "threshold", "noise",
                                                "random")),

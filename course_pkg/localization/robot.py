@@ -218,7 +218,7 @@ def dead_reckoning(pose, pulses, beta, base_radius: float, wheel_radius: float, 
     """
     p = as_float_array("pose", pose, (3,))
     n = as_float_array("pulses", pulses, (None, 3))
-    J = wheel_matrix(beta, base_radius)
+    J = wheel_matrix(as_float_array("beta", beta, (3,)), base_radius)
     T = positive("dt", dt)
     r = positive("wheel_radius", wheel_radius)
     per_rev = positive("pulses_per_rev", pulses_per_rev)
