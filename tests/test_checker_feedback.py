@@ -12,8 +12,8 @@ import re
 import numpy as np
 import pytest
 
-from course_pkg.checker import (Case, Outcome, all_exercises, check_all, evaluate, get_exercise, hint, run_checks,
-                                show_case)
+from course_pkg.checker import (Case, Outcome, all_exercises, check_all, evaluate, get_exercise, hint,
+                                notebook_exercises, run_checks, show_case)
 from course_pkg.checker.exercise import MAX_LINE, PUBLIC_SEED, _verdict_parts
 from course_pkg.checker.values import code, compare, describe_pair
 
@@ -218,15 +218,19 @@ def _half_done_namespace():
 def test_check_all_on_a_half_done_notebook():
     namespace = _half_done_namespace()
     results, text = _printed(check_all, namespace=namespace)
+    others = [e for e in notebook_exercises("tools") if e.id not in ("tools.forward_kinematics", "tools.jacobian")]
+    assert len(others) >= 4
     assert [(r.id, r.status, r.points) for r in results] == [
-        ("tools.forward_kinematics", "passed", 2.0), ("tools.jacobian", "not_attempted", 0.0)]
+        ("tools.forward_kinematics", "passed", 2.0), ("tools.jacobian", "not_attempted", 0.0)] + [
+        (e.id, "not_attempted", 0.0) for e in others]
+    best = sum(e.points for e in notebook_exercises("tools"))
     lines = text.splitlines()
     assert all(len(line) <= 100 for line in lines)
     assert lines[0].split() == ["exercise", "status", "points"]
     assert "tools.forward_kinematics" in lines[2] and "passed" in lines[2] and lines[2].endswith("2 / 2")
     assert "not attempted" in lines[3] and lines[3].endswith("0 / 2")
-    assert lines[-1].startswith("total") and lines[-1].endswith("2 / 4")
-    assert repr(results) == "<2 exercises checked: 2 / 4 points>"
+    assert lines[-1].startswith("total") and lines[-1].endswith(f"2 / {best:g}")
+    assert repr(results) == f"<{len(others) + 2} exercises checked: 2 / {best:g} points>"
 
 
 def test_check_all_finds_the_notebook_and_marks_wrong_and_missing_functions():
@@ -257,7 +261,7 @@ def test_check_all_finds_the_notebook_and_marks_wrong_and_missing_functions():
 def test_check_all_from_a_notebook_reads_the_callers_globals():
     namespace = _half_done_namespace()
     exec("results = check_all()", {**namespace, "check_all": check_all}, ns := {})
-    assert [r.status for r in ns["results"]] == ["passed", "not_attempted"]
+    assert [r.status for r in ns["results"]] == ["passed"] + ["not_attempted"] * (len(notebook_exercises("tools")) - 1)
 
 
 def test_check_all_without_any_exercise_function_says_so():

@@ -15,7 +15,11 @@ def test_reference_image_is_rgb_uint8_and_fresh():
 
 
 def test_shipped_reference_is_the_generator_output():
-    np.testing.assert_array_equal(bracket.reference_image(), bracket.make_reference_image())
+    """OpenCV's resampling takes other SIMD paths on other CPUs (AVX-512 or not): the regenerated
+    image may differ from the shipped one by a level or two on anti-aliased edges, never more."""
+    shipped, made = bracket.reference_image().astype(int), bracket.make_reference_image().astype(int)
+    diff = np.abs(shipped - made)
+    assert diff.max() <= 2 and (diff > 0).mean() < 0.05, (diff.max(), (diff > 0).mean())
 
 
 def test_mark_centroids_are_reference_marks_px():
