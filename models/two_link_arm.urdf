@@ -6,6 +6,8 @@
   <material name="steel"><color rgba="0.55 0.6 0.68 1"/></material>
   <material name="orange"><color rgba="0.95 0.55 0.15 1"/></material>
   <link name="base">
+    <!-- (nearly) massless: without an inertial block DART's loader gives a link 1 kg -->
+    <inertial><mass value="1e-9"/><inertia ixx="1e-12" iyy="1e-12" izz="1e-12" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><geometry><cylinder radius="0.06" length="0.08"/></geometry><material name="steel"/></visual>
   </link>
   <link name="upper_arm">
@@ -35,6 +37,8 @@
     </visual>
   </link>
   <link name="hand">
+    <!-- (nearly) massless: without an inertial block DART's loader gives a link 1 kg -->
+    <inertial><mass value="1e-9"/><inertia ixx="1e-12" iyy="1e-12" izz="1e-12" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><geometry><sphere radius="0.035"/></geometry><material name="orange"/></visual>
   </link>
   <joint name="shoulder" type="revolute">

@@ -66,3 +66,26 @@ def test_bad_input():
         model_path("../README.md")
     with pytest.raises(ValueError, match="time_step must be positive"):
         make_world(load_skeleton("two_link_arm.urdf"), time_step=0)
+
+
+def test_dart_mass_matrix_and_gravity_of_the_urdf_are_the_two_rods():
+    """The DART page's claim: DART's mass matrix and gravity forces of models/two_link_arm.urdf are
+    those of the two uniform rods (a link without an inertial block would weigh 1 kg in DART)."""
+    import numpy as np
+
+    from course_pkg.dartsim import load_skeleton, make_world
+
+    arm = load_skeleton("two_link_arm.urdf")
+    make_world(arm, gravity=(0.0, -9.81, 0.0), time_step=1e-3)
+    m1, m2, l1, l2 = 2.0, 1.0, 0.5, 0.4
+    r1, r2, i1, i2 = l1 / 2, l2 / 2, m1 * l1**2 / 12, m2 * l2**2 / 12
+    for theta in np.random.default_rng(3).uniform(-np.pi, np.pi, size=(5, 2)):
+        arm.setPositions(theta)
+        arm.setVelocities([0.0, 0.0])
+        c2 = np.cos(theta[1])
+        m12 = i2 + m2 * (r2**2 + l1 * r2 * c2)
+        mass = np.array([[i1 + i2 + m1 * r1**2 + m2 * (l1**2 + r2**2 + 2 * l1 * r2 * c2), m12], [m12, i2 + m2 * r2**2]])
+        np.testing.assert_allclose(arm.getMassMatrix(), mass, atol=1e-6)
+        g1 = 9.81 * ((m1 * r1 + m2 * l1) * np.cos(theta[0]) + m2 * r2 * np.cos(theta.sum()))
+        g2 = 9.81 * m2 * r2 * np.cos(theta.sum())
+        np.testing.assert_allclose(arm.getGravityForces(), [g1, g2], atol=1e-6)
