@@ -120,3 +120,22 @@ def test_the_grader_runs_the_loop_in_the_kernel_and_replays_it(tmp_path, monkeyp
         assert "another input" in result.message
     finally:
         session.shutdown()
+
+
+def test_scenario_table_prints_each_bound_beside_its_metric():
+    import contextlib
+    import io
+
+    from course_pkg.checker import scenario_table
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        metrics = scenario_table("tools.pd_torque")
+        scenario_table("tools.pd_torque", lambda theta, theta_dot, target, kp, kd: [0.0, 0.0])
+    text = out.getvalue()
+    assert metrics and all("final_error_rad" in m and "trace" not in m for m in metrics)
+    assert all(len(line) <= 76 for line in text.splitlines())
+    n = len(metrics)
+    assert text.count(" met") >= 3 * n and text.count("MISSED") >= n      # the answer meets all, zero torque does not
+    with pytest.raises(ValueError, match="not a simulator exercise"):
+        scenario_table("tools.jacobian")

@@ -23,7 +23,7 @@ from course_pkg.checker.values import code, describe
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
            "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading", "with_hints",
-           "show_case", "hint", "check_all", "simulate"]
+           "show_case", "hint", "check_all", "simulate", "scenario_table"]
 
 
 def _chapter_module(chapter: str):
@@ -144,6 +144,31 @@ def simulate(exercise_id: str, func, n: int = 1, *, seed: int = PUBLIC_SEED) -> 
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= len(cases):
         raise ValueError(f"n must be a scenario number from 1 to {len(cases)}, got {n!r}")
     return exercise.simulation.run(func, *cases[n - 1].args)
+
+
+def scenario_table(exercise_id: str, func=None, *, seed: int = PUBLIC_SEED) -> list[dict]:
+    """Run every scenario of the simulator exercise ``exercise_id`` with ``func`` (default: the
+    package's answer) and print, per scenario, each bounded metric beside its bound; return each
+    scenario's metrics. What the exercises pages show, so their numbers come from a run."""
+    exercise = get_exercise(exercise_id)
+    if exercise.simulation is None:
+        raise ValueError(f"{exercise_id} is not a simulator exercise")
+    func = exercise.reference if func is None else func
+    if not callable(func):
+        raise ValueError(f"func must be a function, got {type(func).__name__}")
+    lines, metrics = [], []
+    for n, case in enumerate(exercise.cases(seed), start=1):
+        result = exercise.simulation.run(func, *case.args)
+        metrics.append({k: v for k, v in result.items() if k != "trace"})
+        lines += textwrap.wrap(f"scenario {n} ({case.label})", HINT_WIDTH)
+        for b in exercise.simulation.bounds:
+            value = result[b.metric]
+            unit = f" {b.unit}" if b.unit else ""
+            verdict = "met" if b.holds(value) else "MISSED"
+            lines.append(_cut(f"  {b.text or b.metric}: {float(value):.3g}{unit} "
+                              f"(bound {b.op} {b.limit:g}{unit}) {verdict}", HINT_WIDTH))
+    print("\n".join(lines))
+    return metrics
 
 
 #: The width hints are wrapped to (the book's code column).
