@@ -34,7 +34,7 @@ from course_pkg.validation import as_float, as_float_array, positive
 #: The control period (s): move_base's controller_frequency 10 Hz.
 CONTROL_PERIOD = 0.1
 #: pymunk steps per control period (the drive's direction follows the heading within the period, so
-#: the body moves on the unicycle's arc to within a millimetre).
+#: the body moves on the unicycle's arc to within a millimetre over the period).
 PHYSICS_SUBSTEPS = 10
 #: Look-ahead (m) of the local goal along the route (the service's, :data:`simulation.LOOKAHEAD`).
 LOOKAHEAD = 0.6

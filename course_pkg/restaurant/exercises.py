@@ -2,7 +2,9 @@
 (Table II) and the path it reads back, the KLD sample size of the adaptive localization (Table I,
 line 16), one round of the Boss node's market (section IV.2, Fig. 7), the score of one DWA
 trajectory (Table III) and the action protocol's goal states (section IV.2, actionlib), each checked
-against the package's reference on edge cases first, then seeded random inputs.
+against the package's reference on edge cases first, then seeded random inputs; and one simulator
+exercise, the whole DWA step (Table III), driving a robot across the floor in pymunk
+(:func:`~course_pkg.restaurant.delivery.run_delivery`), scored on where it got to.
 
 The student writes plain functions of arrays. Two references are thin wrappers:
 :func:`dijkstra_distances` keeps the distances of :func:`~course_pkg.restaurant.graph.dijkstra`
@@ -16,9 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 from course_pkg.checker import Case, Exercise
+from course_pkg.checker.simulation import Bound, Simulation
 from course_pkg.geometry import distance_to_segments
+from course_pkg.restaurant import dwa as _dwa
 from course_pkg.restaurant.actions import EVENTS, TRANSITIONS, GoalState, next_state
 from course_pkg.restaurant.allocation import PRIORITY, Task, auction
+from course_pkg.restaurant.delivery import CONTROL_PERIOD, run_delivery
 from course_pkg.restaurant.dwa import DWAParams, inflation_cost, rollout
 from course_pkg.restaurant.graph import dijkstra, route, shortest_path
 from course_pkg.restaurant.kld import kld_sample_size
@@ -111,6 +116,30 @@ def action_transition(state, event):
     if not isinstance(state, str):
         raise ValueError(f"state must be a state's name (a str), got {state!r}")
     return next_state(state, event).name
+
+
+#: The local planner of the simulator exercise: the chapter's :class:`~course_pkg.restaurant.dwa.
+#: DWAParams` (a Turtlebot3 Burger, ROS's biases) on a coarser grid of the window, 5 speeds × 11 turn
+#: rates (ROS's dwa_local_planner samples 3 × 20 by default), so that one check stays within seconds.
+DWA_EXERCISE_PARAMS = DWAParams(vx_samples=5, vth_samples=11)
+
+
+def dwa_command(pose, velocity, path, goal, walls):
+    """Reference: one control period (T = 0.1 s) of Table III's local planner, the command (v, ω)
+    (m/s, rad/s) for ``pose`` (3,) [x, y, θ] (m, rad), the current ``velocity`` (2,) [v₀, ω₀], the
+    global ``path`` (P, 2), the local ``goal`` (2,) and the obstacles ``walls`` (S, 2, 2) (segments of
+    half thickness 0.025 m), with :data:`DWA_EXERCISE_PARAMS`:
+
+    1. the dynamic window v ∈ [max(0, v₀ − 2.5 T), min(0.22, v₀ + 2.5 T)], ω ∈ [max(−2.84, ω₀ − 3.2 T),
+       min(2.84, ω₀ + 3.2 T)] (v₀, ω₀ first clipped into the limits), 5 × 11 samples, end points included;
+    2. each sample held for 1.5 s, the unicycle's exact arcs at t = 0.1, 0.2, …, 1.5 s;
+    3. a rollout whose robot disc (radius 0.105 m) comes within 0.05 m of a wall is discarded; the
+       others cost (T3) 32 d_path + 24 d_goal + 0.01 c_obs, as :func:`dwa_score`; the cheapest wins
+       (ties: the end heading nearest the goal's bearing, then the smallest |ω|, then the largest v);
+    4. none admissible: (0, ω), turning in place toward the goal, ω = clip(Δθ / T) into the window.
+
+    :func:`~course_pkg.restaurant.dwa.dwa_command` with those parameters."""
+    return _dwa.dwa_command(pose, velocity, path, goal, walls, None, DWA_EXERCISE_PARAMS, CONTROL_PERIOD)
 
 
 # --------------------------------------------------------------------------- case helpers
@@ -402,6 +431,61 @@ def _action_cases(rng):
     return cases
 
 
+#: The trips of the random scenario: (start, goal, the start heading (rad): a robot that has just
+#: served at a table faces it, at the kitchen it faces the pass, at the reception the door).
+TRIPS = (("table 1", "kitchen", np.pi / 2), ("table 3", "kitchen", np.pi / 2), ("table 2", "kitchen", np.pi / 2),
+         ("kitchen", "table 1", -np.pi / 2), ("kitchen", "table 3", -np.pi / 2), ("reception", "table 2", np.pi),
+         ("reception", "table 3", np.pi), ("table 3", "reception", np.pi / 2))
+#: Where a stool may stand: on the legs between these circle points (not the doorways' legs 1-5
+#: and 3-6), at a fraction along the leg, up to :data:`STOOL_OFFSET` m to either side; its radius (m).
+STOOL_LEGS = ((0, 1), (1, 2), (2, 3), (3, 4), (5, 7), (7, 6))
+STOOL_OFFSET = 0.12
+STOOL_RADIUS = 0.15
+
+
+def _random_trip(rng):
+    """A random trip of :data:`TRIPS` with one stool on a random leg of its route (see :data:`STOOL_LEGS`)."""
+    rest = load_restaurant()
+    while True:
+        start, goal, heading = TRIPS[int(rng.integers(len(TRIPS)))]
+        pts, _ = route(rest, start, goal)
+        on_legs = [k for k in range(1, len(pts) - 2)
+                   if any(np.allclose(pts[k], rest.circle_points[i]) and np.allclose(pts[k + 1], rest.circle_points[j])
+                          or np.allclose(pts[k], rest.circle_points[j]) and np.allclose(pts[k + 1], rest.circle_points[i])
+                          for i, j in STOOL_LEGS)]
+        if on_legs:
+            break
+    k = on_legs[int(rng.integers(len(on_legs)))]
+    a, b = pts[k], pts[k + 1]
+    along = (b - a) / np.linalg.norm(b - a)
+    at = a + float(rng.uniform(0.35, 0.65)) * (b - a) + float(rng.uniform(-STOOL_OFFSET, STOOL_OFFSET)) * np.array(
+        [-along[1], along[0]])
+    stools = np.array([[round(float(at[0]), 3), round(float(at[1]), 3), STOOL_RADIUS]])
+    return Case((start, goal, float(heading), stools),
+                f"random: {start} to {goal}, a stool on the route between the circle points at "
+                f"({a[0]:g}, {a[1]:g}) and ({b[0]:g}, {b[1]:g}), up to {STOOL_OFFSET:g} m to one side")
+
+
+def _delivery_scenarios(rng):
+    """Scenarios (start, goal, heading, stools (B, 3)) of the simulator exercise."""
+    return [
+        Case(("table 1", "kitchen", float(np.pi / 2), np.array([[4.9, 4.34, STOOL_RADIUS]])),
+             "edge: plates from table 1 to the kitchen, a stool right on the aisle between circle points 7 and 6: "
+             "the planner must stop short of it (the global planner then replans around it)"),
+        Case(("kitchen", "table 2", float(-np.pi / 2), np.array([[6.35, 2.29, STOOL_RADIUS]])),
+             "edge: a meal from the kitchen to table 2, a stool 0.1 m beside the route from circle point 4 to 3"),
+        _random_trip(rng),
+    ]
+
+
+#: The simulator exercise's bounds, checked on every scenario.
+DELIVERY_BOUNDS = (
+    Bound("final_error_m", "<=", 0.15, "m", "final distance to the goal"),
+    Bound("collisions", "<=", 0, "", "control periods touching a wall or a stool"),
+    Bound("time_s", "<=", 75.0, "s", "time to reach the goal"),
+)
+
+
 EXERCISES = [
     Exercise(id="restaurant.dijkstra_distances", function="dijkstra_distances", reference=dijkstra_distances,
              make_cases=_dijkstra_cases, points=2.0,
@@ -421,6 +505,10 @@ EXERCISES = [
     Exercise(id="restaurant.action_transition", function="action_transition", reference=action_transition,
              make_cases=_action_cases, points=1.0,
              summary="section IV.2, actionlib: a goal's next state, illegal transitions refused"),
+    Exercise(id="restaurant.dwa_command", function="dwa_command", reference=dwa_command,
+             make_cases=_delivery_scenarios, points=3.0,
+             summary="Table III in pymunk: your DWA drives a robot from a table to the kitchen past a stool",
+             simulation=Simulation(run=run_delivery, bounds=DELIVERY_BOUNDS)),
 ]
 
 #: Exercise notebooks of this chapter and the exercises each one grades.
@@ -430,7 +518,6 @@ NOTEBOOKS = {"restaurant": [e.id for e in EXERCISES]}
 # Grading (issue 12): the package functions behind each reference (calling them is
 # ``used_reference``) and the key-idea cases.
 from course_pkg.checker import with_grading  # noqa: E402
-from course_pkg.restaurant import dwa as _dwa  # noqa: E402
 from course_pkg.restaurant import graph as _graph  # noqa: E402
 
 EXERCISES = with_grading(EXERCISES, {
@@ -443,6 +530,9 @@ EXERCISES = with_grading(EXERCISES, {
                                  key_cases=("wall 0.6 m", "middle of the rollout", "beside the path",
                                             "safety margin", "the floor", "random")),
     "restaurant.action_transition": dict(same_step=(next_state,), key_cases=("→", "random")),
+    "restaurant.dwa_command": dict(same_step=(_dwa.dwa_command, _dwa.dwa_evaluate, _dwa.dynamic_window,
+                                              _dwa.sample_window, rollout, _dwa.unicycle_step, inflation_cost,
+                                              dwa_score)),
 })
 
 # What hint() says, first hint first: the idea, never the code.
@@ -482,6 +572,12 @@ HINTS = {
         "state, e.g. PENDING + accept → ACTIVE; look at the transitions of the chapter's figure.",
         "Some events are legal only in some states (a cancel request while RECALLING is pending leads "
         "to PREEMPTING on accept); unknown names or an illegal transition are ValueError.",
+    ),
+    "restaurant.dwa_command": (
+        "One DWA period: the window of speeds reachable in 0.1 s from the current (v, ω), a 5 × 11 grid "
+        "of it, each sample rolled out 1.5 s on the unicycle's arcs, scored as in dwa_score; send the cheapest.",
+        "Score all 55 rollouts at once (arrays, not a loop over dwa_score) and discard those that come within "
+        "the safety margin anywhere along them. Nothing admissible: stop and turn toward the goal.",
     ),
 }
 
