@@ -3,6 +3,7 @@ random inputs and bad inputs, and plausible wrong answers fail with a message na
 input."""
 
 import heapq
+import itertools
 
 import nbformat
 import numpy as np
@@ -26,13 +27,30 @@ def _failures(result) -> str:
 
 def test_ids_and_notebook():
     assert list(EX) == ["restaurant.dijkstra_distances", "restaurant.shortest_path", "restaurant.kld_sample_size",
-                        "restaurant.auction_winners", "restaurant.dwa_score", "restaurant.action_transition"]
-    assert all(EX[i].function == i.split(".")[1] for i in ("restaurant.dwa_score", "restaurant.action_transition"))
+                        "restaurant.auction_winners", "restaurant.dwa_score", "restaurant.action_transition",
+                        "restaurant.dwa_command"]
+    assert all(e.function == e.id.split(".")[1] for e in exercises.EXERCISES)
+    assert [e.id for e in exercises.EXERCISES if e.simulation is not None] == ["restaurant.dwa_command"]
     assert exercises.NOTEBOOKS == {"restaurant": list(EX)}
     assert [e.id for e in notebook_exercises("restaurant")] == list(EX)
     assert get_exercise("restaurant.auction_winners").function == "auction_winners"
     assert EX["restaurant.shortest_path"].reference is shortest_path
     assert EX["restaurant.kld_sample_size"].reference is kld_sample_size
+
+
+def test_the_label_convention_edge_then_bad_input_then_random():
+    """Edge cases first, then the bad inputs (exactly the cases where the reference raises
+    ValueError), then the random ones (as tests/test_exercise_definitions.py asks of other chapters)."""
+    order = {"edge": 0, "bad input": 1, "random": 2}
+    for ex in exercises.EXERCISES:
+        cases = ex.cases(11)
+        kinds = [next((k for k in order if c.label.startswith(k)), None) for c in cases]
+        known = [order[k] for k in kinds if k is not None]
+        assert known == sorted(known), ex.id
+        assert kinds[-1] == "random", ex.id
+        if ex.simulation is None:
+            for case, kind in zip(cases, kinds):
+                assert (ex.expected(case).error == "ValueError") == (kind == "bad input"), (ex.id, case.label)
 
 
 @pytest.mark.parametrize("ex", exercises.EXERCISES, ids=lambda e: e.id)
@@ -42,15 +60,21 @@ def test_integer_arguments_are_python_ints(ex):
         assert not any(isinstance(a, np.integer) for a in case.args), case.label
 
 
-def test_dijkstra_reference_is_the_package_distances_and_matches_scipy_on_the_random_cases():
+def test_dijkstra_reference_is_the_package_distances_and_matches_scipy_on_every_valid_case():
+    """scipy.sparse.csgraph's Dijkstra (its own C code: a dense matrix's zeros are "no edge" there too)."""
     from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
 
     ex = EX["restaurant.dijkstra_distances"]
-    for case in ex.cases(5):
-        if case.label.startswith("random"):
+    n_valid = 0
+    for seed in (5, 6):
+        for case in ex.cases(seed):
+            if case.label.startswith("bad input"):
+                continue
             w, s = case.args
-            assert np.allclose(ex.reference(w, s), scipy_dijkstra(w, indices=s, directed=True))
+            assert np.allclose(ex.reference(w, s), scipy_dijkstra(w, indices=s, directed=True)), case.label
             assert np.array_equal(ex.reference(w, s), dijkstra(w, s)[0])
+            n_valid += 1
+    assert n_valid >= 30
     unit = next(c for c in ex.cases(0) if "unit weights" in c.label)
     assert ex.expected(unit).value.tolist() == [0, 1, 2, 3, 4, 2, 4, 3]
 
@@ -145,6 +169,54 @@ def test_shortest_path_not_reversed_or_wrapping_negative_targets_fails():
     assert result.status == "failed" and "cycle" in _failures(result)
 
 
+def test_shortest_path_walks_scipys_shortest_paths_and_the_random_trees():
+    """The reference's path on graphs built here: its edges exist and add up to scipy's distance; on
+    the random trees of the cases: each step is a previous[] pointer, from the root to the target."""
+    from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
+
+    rng = np.random.default_rng(8)
+    for trial in range(20):
+        n = int(rng.integers(4, 25))
+        w = exercises._geometric_graph(rng, n, int(rng.integers(2, 5)))
+        if trial % 2:
+            w = exercises._directed(rng, w, 0.3)
+        source = int(rng.integers(n))
+        dist = scipy_dijkstra(w, indices=source, directed=True)
+        prev = dijkstra(w, source)[1]
+        for target in range(n):
+            path = shortest_path(prev, target)
+            if np.isinf(dist[target]):
+                assert path == [target] and target != source
+                continue
+            assert path[0] == source and path[-1] == target and len(set(path)) == len(path)
+            assert all(w[a, b] > 0 for a, b in zip(path, path[1:]))
+            assert sum(w[a, b] for a, b in zip(path, path[1:])) == pytest.approx(dist[target])
+    for case in EX["restaurant.shortest_path"].cases(4):
+        if case.label.startswith("random tree"):
+            prev, target = case.args
+            path = shortest_path(prev, target)
+            assert prev[path[0]] == -1 and path[-1] == target
+            assert all(prev[b] == a for a, b in zip(path, path[1:]))
+
+
+def test_kld_reference_approaches_the_exact_chi2_quantile():
+    """Table I's M_x is Wilson-Hilferty's approximation of χ²_{k-1, 1-δ} / (2ε): against
+    scipy.stats.chi2 its relative error falls as 1/(k − 1) (below 0.2/(k − 1) from k = 4), and k = 2
+    gives the hand value 65.8577 (the exact quantile: 66.349)."""
+    for k in (4, 6, 11, 30, 101, 1001, 5000):
+        for delta in (0.001, 0.01, 0.05, 0.161, 0.3, 0.5, 0.9):
+            for eps in (0.01, 0.05, 0.2):
+                exact = chi2.ppf(1 - delta, k - 1) / (2 * eps)
+                assert abs(kld_sample_size(k, eps, delta) / exact - 1) < 0.2 / (k - 1), (k, delta, eps)
+    assert kld_sample_size(2, 0.05, 0.01) == pytest.approx(65.8577, abs=1e-4)
+    assert chi2.ppf(0.99, 1) / 0.1 == pytest.approx(66.349, abs=1e-3)
+    for case in EX["restaurant.kld_sample_size"].cases(9):
+        k, eps, delta = case.args
+        if not case.label.startswith("bad input") and k >= 4:
+            exact = chi2.ppf(1 - delta, k - 1) / (2 * eps)
+            assert abs(EX["restaurant.kld_sample_size"].reference(k, eps, delta) / exact - 1) < 0.2 / (k - 1)
+
+
 def _kld(k, epsilon, delta, *, power=3, df=None, z=None):
     if isinstance(k, bool) or not isinstance(k, int) or k < 0 or not (np.isfinite(epsilon) and epsilon > 0) \
             or not 0 < delta < 1:
@@ -215,6 +287,32 @@ def test_auction_by_the_optimal_assignment_or_ignoring_priority_fails():
     assert result.status == "failed" and "first in first out" in _failures(result)
 
 
+def _brute_force_market(costs, priorities):
+    """The round as an exhaustive search: of every way to give the first min(R, T) tasks of the queue
+    (by rank, then arrival) to distinct robots, the one whose (bid, robot) sequence in queue order is
+    lexicographically smallest: the most urgent task gets the best bid there is, and so on."""
+    c = np.asarray(costs, dtype=float)
+    n_robots, n_tasks = c.shape
+    queue = sorted(range(n_tasks), key=lambda j: (priorities[j], j))
+    sold = queue[:min(n_robots, n_tasks)]
+    best = min(itertools.permutations(range(n_robots), len(sold)),
+               key=lambda robots: [(c[r, j], r) for r, j in zip(robots, sold)])
+    winners = np.full(n_tasks, -1)
+    winners[sold] = best
+    return winners
+
+
+def test_auction_reference_is_the_brute_force_market_on_every_valid_case():
+    ex = EX["restaurant.auction_winners"]
+    n = 0
+    for seed in (2, 3, 4):
+        for case in ex.cases(seed):
+            if not case.label.startswith("bad input"):
+                assert ex.reference(*case.args).tolist() == _brute_force_market(*case.args).tolist(), case.label
+                n += 1
+    assert n >= 30
+
+
 def test_auction_floor_case_has_an_exact_tie():
     ex = EX["restaurant.auction_winners"]
     floor = ex.cases(0)[0]
@@ -260,6 +358,41 @@ def test_dwa_score_reference_is_the_planners_cost_for_every_rollout():
         assert np.allclose(ours, ev.cost, rtol=1e-9, atol=1e-9, equal_nan=False)
         n_inf += int(np.isinf(ev.cost).sum())
     assert n_inf > 0                      # the scenes include discarded rollouts (near the walls)
+
+
+def test_dwa_score_reference_agrees_with_pymunk_distances_and_a_dense_path():
+    """Every valid case of dwa_score recomputed from pymunk's point queries on the wall segments (their
+    surface, half thickness 0.025 m) and the path sampled every millimetre."""
+    import pymunk
+
+    ex = EX["restaurant.dwa_score"]
+    n_finite = n_inf = 0
+    for case in ex.cases(6):
+        if case.label.startswith("bad input"):
+            continue
+        traj, path, goal, walls = (np.asarray(a, dtype=float) for a in case.args)
+        walls = walls.reshape(-1, 2, 2)
+        if len(walls):
+            space = pymunk.Space()
+            shapes = [pymunk.Segment(space.static_body, tuple(a), tuple(b), 0.025) for a, b in walls]
+            space.add(*shapes)
+            space.step(1e-6)
+            delta = min(s.point_query(tuple(p)).distance for s in shapes for p in traj[:, :2]) - 0.105
+        else:
+            delta = np.inf
+        expected = ex.reference(*case.args)
+        if delta < 0.05:
+            assert expected == np.inf, case.label
+            n_inf += 1
+            continue
+        ends = path if len(path) == 1 else np.vstack([np.linspace(a, b, max(2, int(np.linalg.norm(b - a) / 1e-3)))
+                                                      for a, b in zip(path[:-1], path[1:])])
+        d_path = np.linalg.norm(ends - traj[-1, :2], axis=1).min()
+        c_obs = 252 * np.exp(-3 * delta) if delta + 0.105 <= 1.0 else 0.0
+        mine = 32 * d_path + 24 * np.linalg.norm(traj[-1, :2] - goal) + 0.01 * c_obs
+        assert expected == pytest.approx(mine, abs=0.04), case.label        # d_path sampled to 1 mm: 32 × 1e-3
+        n_finite += 1
+    assert n_finite >= 10 and n_inf >= 2
 
 
 def _score(traj, path, goal, walls, *, at_end=False, discard=True):
