@@ -124,7 +124,6 @@ def test_a_dwa_that_ignores_the_obstacles_hits_the_stool_in_every_scenario():
     assert sum("control periods touching a wall or a stool" in f for f in result.failures) == 3, result.failures
     m = run_delivery(_variant("blind"), *EX.cases(PUBLIC_SEED)[0].args)
     assert m["collisions"] >= 10 and -0.01 < m["min_clearance_m"] < 0.0    # pymunk stops it at the stool
-    assert m["replans"] == 0 or m["collisions"] > 0
 
 
 def test_a_dwa_that_ignores_the_goal_or_picks_the_worst_rollout_never_arrives():

@@ -130,8 +130,9 @@ def dwa_command(pose, velocity, path, goal, walls):
     global ``path`` (P, 2), the local ``goal`` (2,) and the obstacles ``walls`` (S, 2, 2) (segments of
     half thickness 0.025 m), with :data:`DWA_EXERCISE_PARAMS`:
 
-    1. the dynamic window v ∈ [max(0, v₀ − 2.5 T), min(0.22, v₀ + 2.5 T)], ω ∈ [max(−2.84, ω₀ − 3.2 T),
-       min(2.84, ω₀ + 3.2 T)] (v₀, ω₀ first clipped into the limits), 5 × 11 samples, end points included;
+    1. the dynamic window v ∈ [max(0, v₀ − 2.5 T), min(0.22, v₀ + 2.5 T)],
+       ω ∈ [max(−2.84, ω₀ − 3.2 T), min(2.84, ω₀ + 3.2 T)] (v₀, ω₀ first clipped into the limits),
+       5 × 11 samples, end points included;
     2. each sample held for 1.5 s, the unicycle's exact arcs at t = 0.1, 0.2, …, 1.5 s;
     3. a rollout whose robot disc (radius 0.105 m) comes within 0.05 m of a wall is discarded; the
        others cost (T3) 32 d_path + 24 d_goal + 0.01 c_obs, as :func:`dwa_score`; the cheapest wins
@@ -449,10 +450,9 @@ def _random_trip(rng):
     while True:
         start, goal, heading = TRIPS[int(rng.integers(len(TRIPS)))]
         pts, _ = route(rest, start, goal)
-        on_legs = [k for k in range(1, len(pts) - 2)
-                   if any(np.allclose(pts[k], rest.circle_points[i]) and np.allclose(pts[k + 1], rest.circle_points[j])
-                          or np.allclose(pts[k], rest.circle_points[j]) and np.allclose(pts[k + 1], rest.circle_points[i])
-                          for i, j in STOOL_LEGS)]
+        legs = {frozenset(leg) for leg in STOOL_LEGS}
+        via = [int(np.argmin(np.linalg.norm(rest.circle_points - p, axis=1))) for p in pts]
+        on_legs = [k for k in range(1, len(pts) - 2) if frozenset((via[k], via[k + 1])) in legs]
         if on_legs:
             break
     k = on_legs[int(rng.integers(len(on_legs)))]
