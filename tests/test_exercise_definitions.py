@@ -34,3 +34,22 @@ def test_cases_edges_first_then_random_and_bad_inputs_raise(ex):
         raised = ex.expected(case).error == "ValueError"
         assert raised == case.label.startswith("bad input"), case.label
     assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])  # random cases follow the seed
+
+
+def test_every_chapter_has_six_exercises_one_in_its_simulator_and_ids_are_function_names():
+    """Issue 15: at least 6 exercises per chapter (tools included), one of them a simulator
+    exercise, and every id is CHAPTER.<the student's function name>."""
+    from course_pkg import CHAPTERS, EXTRA_EXERCISE_CHAPTERS
+    from course_pkg.checker import all_exercises
+
+    exercises = all_exercises()
+    for chapter in EXTRA_EXERCISE_CHAPTERS + CHAPTERS:
+        mine = [e for e in exercises if e.id.startswith(chapter + ".")]
+        assert len(mine) >= 6, (chapter, [e.id for e in mine])
+        assert sum(e.simulation is not None for e in mine) == 1, chapter
+    for e in exercises:
+        assert e.id.split(".", 1)[1] == e.function, e.id
+    required = {"tools.pymunk_step", "tools.transfer_function", "tools.homogeneous_transform", "tools.orb_match",
+                "localization.odometry", "localization.pf_step", "fuzzy.anticollision", "impedance.computed_torque",
+                "impedance.impedance_force", "restaurant.dwa_score", "restaurant.action_transition"}
+    assert required <= {e.id for e in exercises}
