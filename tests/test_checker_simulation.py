@@ -139,3 +139,15 @@ def test_scenario_table_prints_each_bound_beside_its_metric():
     assert text.count(" met") >= 3 * n and text.count("MISSED") >= n      # the answer meets all, zero torque does not
     with pytest.raises(ValueError, match="not a simulator exercise"):
         scenario_table("tools.jacobian")
+
+
+def test_a_long_scenario_line_keeps_every_bound_it_missed():
+    from course_pkg.checker.simulation import scenario_lines
+
+    reason = "; ".join(f"metric number {i} with a long name {i * 1.5:.3g} m > 0.1 m" for i in range(1, 5))
+    for label in ("short", "a scenario label that goes on and on about where the robot starts " * 2):
+        lines = scenario_lines(2, label, reason)
+        assert lines[0].startswith("  case 2 (") and all(len(line) <= 120 for line in lines)
+        for i in range(1, 5):
+            assert sum(f"metric number {i} with a long name {i * 1.5:.3g} m > 0.1 m" in ln for ln in lines) == 1
+    assert scenario_lines(1, "short", "final error 0.3 m > 0.1 m") == ["  case 1 (short): final error 0.3 m > 0.1 m"]

@@ -99,8 +99,13 @@ def test_notebook_feedback_agrees_with_the_grade():
         printed = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
         report = grade_notebook(SUBMISSIONS / f"{name}.ipynb", seed=8)
         mark = {"passed": "[PASSED]", "failed": "[FAILED]", "not_attempted": "[NOT ATTEMPTED]"}
-        for e in report.exercises:
+        checked = [e for e in report.exercises if e.id in printed]
+        assert {e.id for e in checked} == {"tools.forward_kinematics", "tools.jacobian"}
+        for e in checked:
             assert f"{mark[e.status]} {e.id}" in printed, (name, e.id, printed)
+        for e in report.exercises:          # the tools exercises these answers never define
+            if e not in checked:
+                assert e.status == "error" and "is not defined" in e.message, e.as_dict()
 
 
 def test_instructor_can_name_the_assignment():

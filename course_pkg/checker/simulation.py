@@ -256,6 +256,26 @@ def _case_failure(exercise, outcome: LoopOutcome) -> str:
     return "; ".join(wrong)
 
 
+def scenario_lines(n: int, label: str, reason: str, width: int = 120) -> list[str]:
+    """A failing scenario in lines of at most ``width``: ``  case n (label): reason``, the label cut
+    first (``show_case`` prints it in full); when the reason's parts (one per bound missed) do not
+    fit beside a short label, each goes on a line of its own below it -- every fact is kept."""
+    def head(text):
+        return f"  case {n} ({text}): "
+
+    one = head(label) + reason
+    if len(one) <= width:
+        return [one]
+    room = width - len(head("")) - len(reason)
+    if room >= 16:
+        return [head(label[: room - 1] + "…") + reason]
+    first = head(label)
+    if len(first) > width:
+        first = head(label[: width - len(head("")) - 1] + "…")
+    parts = [p.strip() for p in reason.split("; ")]
+    return [first.rstrip()] + ["      " + (p if len(p) <= width - 6 else p[: width - 7] + "…") for p in parts]
+
+
 def evaluate_simulation(exercise, cases, outcomes: list[LoopOutcome], tampered: str = "", copied: str = ""):
     """The :class:`~course_pkg.checker.exercise.ExerciseResult` of a simulator exercise: a scenario
     passes when the loop ran to its end and every bound holds; the points are the share of
@@ -284,10 +304,16 @@ def evaluate_simulation(exercise, cases, outcomes: list[LoopOutcome], tampered: 
     points = round(exercise.points * share, 2) if exercise.partial_credit else 0.0
     failures = [f"case {i + 1} ({c.label}): {r}" for i, (c, r) in enumerate(zip(cases, reasons)) if r]
     head = f"{n - n_passed} of {n} scenarios failed" + ("" if exercise.partial_credit else "; all or nothing")
-    lines = [_cut(head + f"; each must meet: {bounds}", MAX_LINE)]
+    if len(head) + len(bounds) + 18 <= MAX_LINE:
+        lines = [f"{head}; each must meet: {bounds}"]
+    else:
+        lines = [head + "; each must meet:"] + [_cut("    " + b.statement(), MAX_LINE)
+                                                for b in exercise.simulation.bounds]
     lines.append(_cut(f"(simulate({exercise.id!r}, {exercise.function}, n) reruns scenario n and returns "
                       "its trace)", MAX_LINE))
-    lines += [_cut("  " + f, MAX_LINE) for f in failures]
+    for i, (case, reason) in enumerate(zip(cases, reasons)):
+        if reason:
+            lines += scenario_lines(i + 1, case.label, reason)
     hits = sorted({h for o in outcomes for h in o.hits})
     status = "used_reference" if hits else "failed"
     if hits:

@@ -246,7 +246,14 @@ def main():
     for old in OUT.glob("*.ipynb"):
         old.unlink()
     expected = {}
+    # The tools notebook has grown exercises these submissions (answers to the kinematics two)
+    # never define: each of those is graded "error" (not defined), with 0 points.
+    from course_pkg.checker import notebook_exercises
+
+    later = [e.id for e in notebook_exercises("tools") if e.id not in FULL]
     for name, (nb, status, exercises, words) in CASES.items():
+        if exercises and "course" in nb.metadata:
+            exercises = {**exercises, **{i: ("error", 0.0) for i in later}}
         nbformat.write(nb, OUT / f"{name}.ipynb")
         expected[name] = {"status": status, "exercises": {k: list(v) for k, v in exercises.items()}, "words": words}
     (OUT / "not_a_notebook.ipynb").write_text(NOT_A_NOTEBOOK)
