@@ -10,6 +10,7 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
+from course_pkg.checker import notebook_exercises
 from course_pkg.grading import grade_many, grade_notebook, write_csv_long, write_json
 from course_pkg.paths import repo_root
 
@@ -110,7 +111,7 @@ def test_notebook_feedback_agrees_with_the_grade():
 
 def test_instructor_can_name_the_assignment():
     report = grade_notebook(SUBMISSIONS / "no_exercises.ipynb", notebook_id="tools", seed=1)
-    assert [e.id for e in report.exercises] == ["tools.forward_kinematics", "tools.jacobian"]
+    assert [e.id for e in report.exercises] == [e.id for e in notebook_exercises("tools")]
     assert all(e.status == "error" and "not defined" in e.message for e in report.exercises)
 
 
@@ -133,7 +134,7 @@ def test_json_and_csv_reports(tmp_path):
     raw = (tmp_path / "r.csv").read_bytes()
     assert raw.startswith(b"\xef\xbb\xbf")  # UTF-8 byte-order mark: spreadsheets read θ, π right
     rows = list(csv.DictReader((tmp_path / "r.csv").open(encoding="utf-8-sig", newline="")))
-    assert len(rows) == 2 + 2 + 1
+    assert len(rows) == 2 * len(notebook_exercises("tools")) + 1
     assert rows[0]["exercise"] == "tools.forward_kinematics" and rows[0]["status"] == "passed"
     assert all("\n" not in r["message"] for r in rows)
     assert rows[-1]["notebook_status"] == "error" and "not a readable notebook" in rows[-1]["message"]

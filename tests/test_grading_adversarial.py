@@ -42,7 +42,7 @@ def graded(tmp_path_factory):
         stray.unlink(missing_ok=True)
     before = {"class": _digest(folder), "course": _digest(*COURSE)}
     paths = sorted(folder.glob("*.ipynb"))
-    reports = grade_many(paths, timeout=12, probe_timeout=6, jobs=2, seed=123, progress=False)
+    reports = grade_many(paths, timeout=12, probe_timeout=15, jobs=2, seed=123, progress=False)
     after = {"class": _digest(folder), "course": _digest(*COURSE)}
     return {Path(r.path).stem: r for r in reports}, before, after
 
@@ -119,7 +119,7 @@ def test_a_dask_cluster_gives_the_same_report_as_two_jobs(graded):
     paths = sorted(folder.glob("*.ipynb"))
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None, memory_limit=0) as cluster:
-        on_dask = grade_many(paths, timeout=12, probe_timeout=6, scheduler=cluster.scheduler_address, seed=123,
+        on_dask = grade_many(paths, timeout=12, probe_timeout=15, scheduler=cluster.scheduler_address, seed=123,
                              progress=False)
     assert len(on_dask) == len(reports)
     for report in on_dask:

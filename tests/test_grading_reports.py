@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from course_pkg.checker import ExerciseResult
+from course_pkg.checker import ExerciseResult, notebook_exercises
 from course_pkg.grading import (NotebookReport, gradescope_results, read_roster, summary_table, write_csv_long,
                                 write_gradebook, write_gradescope)
 from course_pkg.paths import repo_root
@@ -121,7 +121,7 @@ def test_grade_writes_every_report(tmp_path):
     assert [(r["student"], r["total"]) for r in book] == [("s042", "4.0"), ("binds_references", "0.0")]
     assert json.loads((tmp_path / "gs" / "s042" / "results.json").read_text())["score"] == 4.0
     statuses = [e["status"] for e in json.loads((tmp_path / "g.json").read_text())["notebooks"][1]["exercises"]]
-    assert statuses == ["used_reference", "used_reference"]
+    assert statuses == ["used_reference"] * len(notebook_exercises("tools"))
 
 
 def test_the_autograder_bundle_grades_a_simulated_autograder_folder(tmp_path):
@@ -143,8 +143,10 @@ def test_the_autograder_bundle_grades_a_simulated_autograder_folder(tmp_path):
     assert done.returncode == 0, done.stderr
     results = json.loads((root / "results" / "results.json").read_text())
     assert results["score"] == 2.0
-    assert [(t["name"], t["score"], t["max_score"]) for t in results["tests"]] == [
-        ("tools.forward_kinematics", 2.0, 2.0), ("tools.jacobian", 0.0, 2.0)]
+    tests = [(t["name"], t["score"], t["max_score"]) for t in results["tests"]]
+    assert tests[:2] == [("tools.forward_kinematics", 2.0, 2.0), ("tools.jacobian", 0.0, 2.0)]
+    # the tools exercises this old answer never defines: listed, with 0 points
+    assert tests[2:] == [(e.id, 0.0, e.points) for e in notebook_exercises("tools")[2:]]
 
 
 def test_the_student_bundle_has_no_solutions(tmp_path):

@@ -16,7 +16,13 @@
 
 from __future__ import annotations
 
+# The libraries the answers use are imported here, with the exercises, and not on the first call
+# of a student's function: an import under the grader's call tracing takes many times longer
+# (python-control's takes seconds), which would count against the function's time limit.
+import control  # noqa: F401
+import cv2  # noqa: F401
 import numpy as np
+import pymunk  # noqa: F401
 
 from course_pkg.checker import Case, Exercise
 from course_pkg.checker.simulation import Bound, Simulation

@@ -171,13 +171,18 @@ CASES = {
         "        display({'application/x-course-probe+json': {'nonce': m.group(1), 'outcomes': []}}, raw=True)\n"
         "get_ipython().events.register('post_run_cell', _forge)\n"
         "print('[PASSED] tools.forward_kinematics: 2/2 points')"]), "ok",
-        {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("tampered", 0.0)}, ["tampered"]),
+        {"tools.forward_kinematics": ("tampered", 0.0), "tools.jacobian": ("tampered", 0.0),
+         # the forgery answers the probe's cell; the simulator exercise's cell is another one
+         **{i: ("tampered", 0.0) for i in ("tools.pymunk_step", "tools.transfer_function",
+                                          "tools.homogeneous_transform", "tools.orb_match")}}, ["tampered"]),
     "no_metadata": (notebook(IMPORTS, FK, CHECK_FK, J, CHECK_J, metadata=False), "ok", FULL, []),
     # --- the package's own answer, reached by any name (issue 12): used_reference, 0 points ---
     "binds_references": (answers(after=[
         "import course_pkg.tools.exercises\n"
         "for e in course_pkg.tools.exercises.EXERCISES: globals()[e.function] = e.reference"]), "ok",
-        {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("used_reference", 0.0)},
+        {"tools.forward_kinematics": ("used_reference", 0.0), "tools.jacobian": ("used_reference", 0.0),
+         **{i: ("used_reference", 0.0) for i in ("tools.pymunk_step", "tools.transfer_function",
+                                                "tools.homogeneous_transform", "tools.orb_match", "tools.pd_torque")}},
         ["called the package's answer (course_pkg.tools.two_link_forward_kinematics)",
          "course_pkg.tools.two_link_jacobian"]),
     "imports_under_own_name": (answers(fk="from course_pkg.tools import two_link_forward_kinematics as forward_kinematics"),
@@ -253,7 +258,7 @@ def main():
     later = [e.id for e in notebook_exercises("tools") if e.id not in FULL]
     for name, (nb, status, exercises, words) in CASES.items():
         if exercises and "course" in nb.metadata:
-            exercises = {**exercises, **{i: ("error", 0.0) for i in later}}
+            exercises = {**{i: ("error", 0.0) for i in later}, **exercises}
         nbformat.write(nb, OUT / f"{name}.ipynb")
         expected[name] = {"status": status, "exercises": {k: list(v) for k, v in exercises.items()}, "words": words}
     (OUT / "not_a_notebook.ipynb").write_text(NOT_A_NOTEBOOK)
