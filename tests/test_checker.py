@@ -133,7 +133,8 @@ def test_check_prints_one_verdict(capsys):
 def test_registry():
     ids = [e.id for e in all_exercises()]
     assert "tools.forward_kinematics" in ids and len(ids) == len(set(ids))
-    assert [e.id for e in notebook_exercises("tools")] == ["tools.forward_kinematics", "tools.jacobian"]
+    assert [e.id for e in notebook_exercises("tools")][:2] == ["tools.forward_kinematics", "tools.jacobian"]
+    assert {e.id for e in notebook_exercises("tools")} == {i for i in ids if i.startswith("tools.")}
     with pytest.raises(ValueError, match="unknown exercise 'tools.nope'"):
         get_exercise("tools.nope")
     with pytest.raises(ValueError, match="unknown chapter 'nochapter'"):
@@ -147,6 +148,9 @@ def test_every_registered_exercise_has_sound_cases():
     for exercise in all_exercises():
         a, b = exercise.cases(1), exercise.cases(1)
         assert len(a) == len(b) >= 3, exercise.id
+        if exercise.simulation is not None:   # scenarios, run in the loop (tests/test_checker_simulation.py)
+            assert repr([c.args for c in a]) == repr([c.args for c in b]), exercise.id
+            continue
         for ca, cb in zip(a, b):
             ea, eb = exercise.expected(ca), exercise.expected(cb)
             assert (ea.error, exercise.call_text(ca)) == (eb.error, exercise.call_text(cb)), exercise.id
