@@ -55,13 +55,15 @@ def _stage_static(app) -> None:
 
 
 # The page design for what does not fit the text column:
-# - long inline code in the prose (a test's node id, a path) may break anywhere;
+# - long inline code in the prose (a test's node id, a path) may break anywhere; in a table it breaks
+#   only at a space, so a function's name is never split letter by letter in a narrow column;
 # - printed output wraps at the column (a reader never scrolls sideways to read a result; tables
 #   are printed narrow enough not to wrap, which the browser test checks);
 # - code blocks and code cells keep the theme's horizontal scroll (code is never re-wrapped).
 _COURSE_CSS = """code.docutils.literal, code.docutils.literal span.pre {
   white-space: normal; overflow-wrap: anywhere; word-break: break-word;
 }
+table code.docutils.literal, table code.docutils.literal span.pre { overflow-wrap: normal; word-break: normal; }
 .cell_output pre { white-space: pre-wrap; overflow-wrap: anywhere; }
 """
 

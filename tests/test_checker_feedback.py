@@ -12,8 +12,8 @@ import re
 import numpy as np
 import pytest
 
-from course_pkg.checker import (Case, Outcome, all_exercises, check_all, evaluate, get_exercise, hint,
-                                notebook_exercises, run_checks, show_case)
+from course_pkg.checker import (Case, Outcome, all_exercises, check_all, evaluate, exercise_list, get_exercise,
+                                hint, notebook_exercises, notebook_ids, run_checks, show_case)
 from course_pkg.checker.exercise import MAX_LINE, PUBLIC_SEED, _verdict_parts
 from course_pkg.checker.values import code, compare, describe_pair
 
@@ -304,3 +304,23 @@ def test_an_exercise_without_hints_says_so_plainly():
         exercise_module.with_hints([bare], {"tools.nope": ("a", "b")})
     with pytest.raises(ValueError, match="tuple of non-empty strings"):
         exercise_module.with_hints([bare], {"tools.jacobian": ["a list"]})
+
+
+@pytest.mark.parametrize("notebook_id", notebook_ids())
+def test_exercise_list_names_every_exercise_with_its_points_and_fits_the_column(notebook_id):
+    value, text = _printed(exercise_list, notebook_id)
+    assert value is None
+    lines = text.splitlines()
+    exercises = notebook_exercises(notebook_id)
+    listed = {line.split()[0]: float(line.split()[1]) for line in lines[2:-2] if not line.startswith(" ")}
+    assert listed == {e.id: e.points for e in exercises}
+    assert float(lines[-1].split()[-1]) == sum(e.points for e in exercises)
+    for e in exercises:  # its summary, whole, under its id
+        block = text.split(e.id, 1)[1].split("\n", 1)[1]
+        assert " ".join(e.summary.split()) in " ".join(block.split())
+    assert max(len(line) for line in lines) <= 80
+
+
+def test_exercise_list_refuses_an_unknown_notebook():
+    with pytest.raises(ValueError, match="unknown chapter"):
+        exercise_list("no_such_chapter")

@@ -23,7 +23,7 @@ from course_pkg.checker.values import code, describe
 
 __all__ = ["Case", "Exercise", "ExerciseResult", "Outcome", "evaluate", "run_checks", "check",
            "get_exercise", "notebook_exercises", "notebook_ids", "all_exercises", "with_grading", "with_hints",
-           "show_case", "hint", "check_all", "simulate", "scenario_table"]
+           "show_case", "hint", "check_all", "simulate", "scenario_table", "exercise_list"]
 
 
 def _chapter_module(chapter: str):
@@ -191,6 +191,20 @@ def _wrap_code(text: str, width: int = HINT_WIDTH) -> str:
     except SyntaxError:
         return text
     return wrapped
+
+
+def exercise_list(notebook_id: str) -> None:
+    """Print the exercises of notebook ``notebook_id``: each id (the chapter and the function you
+    write) with its points, what it asks wrapped to the book's column under it, the total last."""
+    exercises = notebook_exercises(notebook_id)
+    w_id = max(len("exercise"), *(len(e.id) for e in exercises))
+    lines = [f"{'exercise':<{w_id}}  {'points':>6}", "-" * (w_id + 8)]
+    for e in exercises:
+        lines.append(f"{e.id:<{w_id}}  {e.points:>6g}")
+        lines += textwrap.wrap(e.summary, HINT_WIDTH, initial_indent="    ", subsequent_indent="    ",
+                               break_on_hyphens=False)
+    lines += ["-" * (w_id + 8), f"{'in total':<{w_id}}  {sum(e.points for e in exercises):>6g}"]
+    print("\n".join(lines))
 
 
 def hint(exercise_id: str, n: int = 1) -> None:
