@@ -7,10 +7,13 @@ import pytest
 
 from course_pkg.checker import run_checks
 from course_pkg.fuzzy import exercises as fuzzy
+from course_pkg.localization import exercises as localization
 from course_pkg.restaurant import exercises as restaurant
 from course_pkg.vision import exercises as vision
 
-EXERCISES = fuzzy.EXERCISES + restaurant.EXERCISES + vision.EXERCISES
+# The localization route scenarios are three named legs, not edge and random cases.
+EXERCISES = (fuzzy.EXERCISES + [e for e in localization.EXERCISES if e.simulation is None]
+             + restaurant.EXERCISES + vision.EXERCISES)
 
 
 @pytest.mark.parametrize("ex", EXERCISES, ids=lambda e: e.id)

@@ -1,6 +1,6 @@
 """The localization exercises (issue 15): the references of the new ones checked against independent
 computations (an exact arc, an ODE solver, a hand-computed filter cycle, a brute-force Bayes grid),
-wrong variants failing their checks, and the chapter's case-label convention."""
+wrong variants failing their checks (the case-label convention is tests/test_exercise_definitions.py's)."""
 
 import numpy as np
 import pytest
@@ -34,24 +34,9 @@ VALUE_EXERCISES = [e for e in exercises.EXERCISES if getattr(e, "simulation", No
 
 
 @pytest.mark.parametrize("ex", VALUE_EXERCISES, ids=lambda e: e.id)
-def test_cases_follow_the_label_convention(ex):
-    """Edge cases first, bad inputs exactly where the reference raises ValueError, random ones last
-    (following the seed) -- the convention tests/test_exercise_definitions.py checks for other chapters."""
-    cases = ex.cases(7)
-    labels = [c.label for c in cases]
-    assert any(lbl.startswith("edge") for lbl in labels) and labels[-1].startswith("random")
-    first_random = next(i for i, lbl in enumerate(labels) if lbl.startswith("random"))
-    assert all(lbl.startswith("random") for lbl in labels[first_random:])
-    for case in cases:
-        raised = ex.expected(case).error == "ValueError"
-        assert raised == case.label.startswith("bad input"), case.label
-    assert repr([c.args for c in cases]) != repr([c.args for c in ex.cases(8)])
-
-
-@pytest.mark.parametrize("ex", VALUE_EXERCISES, ids=lambda e: e.id)
-def test_reference_passes_on_the_graders_seeds(ex):
-    for seed in (123, 20261213, 99):
-        assert run_checks(ex, ex.reference, seed=seed).status == "passed"
+def test_reference_passes_on_another_seed(ex):
+    # seeds 123 and 20261213, and the label convention, are tests/test_exercise_definitions.py's
+    assert run_checks(ex, ex.reference, seed=99).status == "passed"
 
 
 # ----------------------------------------------------------------------------- abd_labels (eq. 4 merged in)

@@ -402,6 +402,25 @@ def case_weights(exercise: Exercise, cases, expected, key: list[bool] | None = N
     return weights
 
 
+def unscored_result(exercise: Exercise, n: int, outcomes: list, not_attempted: bool, tampered: str = "",
+                    copied: str = "") -> ExerciseResult | None:
+    """The 0-point result of an exercise that is not scored case by case (``tampered``, its source
+    copied from the reference, or not attempted), else ``None``. ``outcomes`` (an
+    :class:`Outcome` or a simulation's loop outcome each) carry the probe's ``copies`` and ``hits``."""
+    if tampered:
+        return ExerciseResult(exercise.id, "tampered", 0.0, exercise.points,
+                              _cut(f"{exercise.function}() was not graded: {tampered}", MAX_LINE), n, 0)
+    copied = copied or next((c for o in outcomes for c in o.copies), "")
+    if copied and not any(o.hits for o in outcomes):
+        return ExerciseResult(exercise.id, "copied_reference", 0.0, exercise.points,
+                              _cut(f"{exercise.function}() is the source of the package's {copied}", MAX_LINE)
+                              + "\nwith names, layout and comments changed: for the instructor to review", n, 0)
+    if not_attempted:
+        return ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
+                              f"not attempted yet: {exercise.function}() still raises NotImplementedError", n, 0)
+    return None
+
+
 def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got: list[Outcome],
              tampered: str = "", copied: str = "") -> ExerciseResult:
     """Score the student's outcomes ``got`` against the reference's ``expected``, case by case.
@@ -418,17 +437,10 @@ def evaluate(exercise: Exercise, cases: list[Case], expected: list[Outcome], got
       is all or nothing.
     """
     n = len(cases)
-    if tampered:
-        return ExerciseResult(exercise.id, "tampered", 0.0, exercise.points,
-                              _cut(f"{exercise.function}() was not graded: {tampered}", MAX_LINE), n, 0)
-    copied = copied or next((c for g in got for c in g.copies), "")
-    if copied and not any(g.hits for g in got):
-        return ExerciseResult(exercise.id, "copied_reference", 0.0, exercise.points,
-                              _cut(f"{exercise.function}() is the source of the package's {copied}", MAX_LINE)
-                              + "\nwith names, layout and comments changed: for the instructor to review", n, 0)
-    if all(g.error == "NotImplementedError" for g in got):
-        return ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
-                              f"not attempted yet: {exercise.function}() still raises NotImplementedError", n, 0)
+    unscored = unscored_result(exercise, n, got, all(g.error == "NotImplementedError" for g in got),
+                               tampered, copied)
+    if unscored is not None:
+        return unscored
     printed = [exercise.erratum_outcome(c) for c in cases] if exercise.erratum is not None else [None] * n
     erratum_case = [p is not None and e.error is None and not _matches(exercise, e, p)
                     for e, p in zip(expected, printed)]

@@ -280,20 +280,14 @@ def evaluate_simulation(exercise, cases, outcomes: list[LoopOutcome], tampered: 
     """The :class:`~course_pkg.checker.exercise.ExerciseResult` of a simulator exercise: a scenario
     passes when the loop ran to its end and every bound holds; the points are the share of
     scenarios passed (all or nothing with ``partial_credit=False``)."""
-    from course_pkg.checker.exercise import MAX_LINE, ExerciseResult, _cut
+    from course_pkg.checker.exercise import MAX_LINE, ExerciseResult, _cut, unscored_result
 
     n = len(cases)
-    if tampered:
-        return ExerciseResult(exercise.id, "tampered", 0.0, exercise.points,
-                              _cut(f"{exercise.function}() was not graded: {tampered}", MAX_LINE), n, 0)
-    copied = copied or next((c for o in outcomes for c in o.copies), "")
-    if copied and not any(o.hits for o in outcomes):
-        return ExerciseResult(exercise.id, "copied_reference", 0.0, exercise.points,
-                              _cut(f"{exercise.function}() is the source of the package's {copied}", MAX_LINE)
-                              + "\nwith names, layout and comments changed: for the instructor to review", n, 0)
-    if all(o.raised and o.raised[0] == "NotImplementedError" for o in outcomes):
-        return ExerciseResult(exercise.id, "not_attempted", 0.0, exercise.points,
-                              f"not attempted yet: {exercise.function}() still raises NotImplementedError", n, 0)
+    unscored = unscored_result(exercise, n, outcomes,
+                               all(o.raised and o.raised[0] == "NotImplementedError" for o in outcomes),
+                               tampered, copied)
+    if unscored is not None:
+        return unscored
     reasons = [_case_failure(exercise, o) for o in outcomes]
     n_passed = sum(not r for r in reasons)
     bounds = "; ".join(b.statement() for b in exercise.simulation.bounds)

@@ -160,15 +160,10 @@ def _remove_tree(folder: Path) -> None:
         time.sleep(0.1)
 
 
-def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> tuple[list[Outcome], str] | str:
-    """The outcomes the probe sent back and its ``tampered`` note, or a message saying what was
-    wrong with them."""
-    payloads = []
-    for out in outputs:
-        data = out.get("data", {}) if isinstance(out, dict) else {}
-        candidate = data.get(PROBE_MIME)
-        if isinstance(candidate, dict) and candidate.get("nonce") == nonce:
-            payloads.append(candidate)
+def _payload(outputs: list, nonce: str) -> dict | str:
+    """The one probe result carrying ``nonce`` in ``outputs``, or what was wrong."""
+    payloads = [out.get("data", {}).get(PROBE_MIME) for out in outputs if isinstance(out, dict)]
+    payloads = [p for p in payloads if isinstance(p, dict) and p.get("nonce") == nonce]
     if not payloads:
         return "no result came back from the notebook's kernel"
     if len(payloads) > 1:
@@ -177,6 +172,15 @@ def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> tuple[list[Outco
     if "missing" in payload:
         kind = payload["missing"]
         return "is not defined" if kind == "NoneType" else f"is a {kind}, not a function"
+    return payload
+
+
+def _probe_outcomes(outputs: list, nonce: str, n_cases: int) -> tuple[list[Outcome], str] | str:
+    """The outcomes the probe sent back and its ``tampered`` note, or a message saying what was
+    wrong with them."""
+    payload = _payload(outputs, nonce)
+    if isinstance(payload, str):
+        return payload
     outcomes = payload.get("outcomes")
     if not isinstance(outcomes, list) or len(outcomes) != n_cases:
         return "the kernel sent back a malformed result"
@@ -241,21 +245,6 @@ def _grade_exercise(session: KernelSession, exercise: Exercise, seed: int, probe
                          reference_dumps(exercise.forbidden_functions())) or ""
     return _instructor_message(evaluate(exercise, cases, expected, outcomes, tampered=tampered,
                                         copied=copied)), run.status
-
-
-def _payload(outputs: list, nonce: str) -> dict | str:
-    """The one probe result carrying ``nonce`` in ``outputs``, or what was wrong."""
-    payloads = [out.get("data", {}).get(PROBE_MIME) for out in outputs if isinstance(out, dict)]
-    payloads = [p for p in payloads if isinstance(p, dict) and p.get("nonce") == nonce]
-    if not payloads:
-        return "no result came back from the notebook's kernel"
-    if len(payloads) > 1:
-        return "sent back more than one result: the notebook tampered with the grader's probe"
-    payload = payloads[0]
-    if "missing" in payload:
-        kind = payload["missing"]
-        return "is not defined" if kind == "NoneType" else f"is a {kind}, not a function"
-    return payload
 
 
 def _grade_simulation(session: KernelSession, exercise: Exercise, seed: int, probe_timeout: float,
